@@ -1,0 +1,70 @@
+cmake_minimum_required(VERSION 3.20)
+# C is enabled because CMake's FindHDF5 needs it for the C API.
+project(grainflow VERSION 0.1.0 DESCRIPTION "Header-only CFD-DEM for fluidized beds" LANGUAGES C CXX)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+set(GRAINFLOW_TOP_LEVEL OFF)
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(GRAINFLOW_TOP_LEVEL ON)
+endif()
+option(GRAINFLOW_BUILD_TESTS "Build the Catch2 test suite" ${GRAINFLOW_TOP_LEVEL})
+option(GRAINFLOW_BUILD_EXAMPLES "Build the example programs" ${GRAINFLOW_TOP_LEVEL})
+option(GRAINFLOW_BUILD_BENCH "Build the benchmarks" ${GRAINFLOW_TOP_LEVEL})
+option(GRAINFLOW_SANITIZE "Build tests and examples with -fsanitize=address,undefined" OFF)
+
+if(GRAINFLOW_TOP_LEVEL AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED CONFIG)
+find_package(fmt REQUIRED CONFIG)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(HDF5 REQUIRED COMPONENTS C)
+
+# The library: headers only.
+add_library(grainflow INTERFACE)
+add_library(grainflow::grainflow ALIAS grainflow)
+target_include_directories(grainflow INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(grainflow INTERFACE cxx_std_20)
+target_link_libraries(grainflow INTERFACE Eigen3::Eigen fmt::fmt OpenMP::OpenMP_CXX)
+
+# HDF5 output, checkpoints and XDMF: its own target so the core does not pay for HDF5.
+add_library(grainflow_io INTERFACE)
+add_library(grainflow::io ALIAS grainflow_io)
+set_target_properties(grainflow_io PROPERTIES EXPORT_NAME io)
+target_link_libraries(grainflow_io INTERFACE grainflow hdf5::hdf5)
+
+install(TARGETS grainflow grainflow_io EXPORT grainflowTargets)
+install(DIRECTORY include/grainflow DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT grainflowTargets NAMESPACE grainflow:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/grainflow)
+configure_package_config_file(cmake/grainflowConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/grainflowConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/grainflow)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/grainflowConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+install(FILES ${PROJECT_BINARY_DIR}/grainflowConfig.cmake ${PROJECT_BINARY_DIR}/grainflowConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/grainflow)
+
+# Warnings and sanitizers for grainflow's own programs (not exported to users).
+add_library(grainflow_dev_flags INTERFACE)
+target_compile_options(grainflow_dev_flags INTERFACE -Wall -Wextra -Wpedantic)
+if(GRAINFLOW_SANITIZE)
+  target_compile_options(grainflow_dev_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+    -fno-sanitize-recover=undefined)
+  target_link_options(grainflow_dev_flags INTERFACE -fsanitize=address,undefined)
+endif()
+
+if(GRAINFLOW_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(GRAINFLOW_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+if(GRAINFLOW_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,12 @@
+# Every examples/*.cpp is a program of the same name.
+file(GLOB _programs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+foreach(src IN LISTS _programs)
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE grainflow::io grainflow_dev_flags)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+endforeach()
+# Examples are tests: each registers its small default run in examples/tests.cmake.
+if(GRAINFLOW_BUILD_TESTS)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/tests.cmake OPTIONAL)
+endif()

@@ -1,0 +1,21 @@
+#pragma once
+// grainflow works in SI units throughout: metres, kilograms, seconds, newtons, pascals.
+// No name carries a unit suffix; this line is the one place the unit system is stated.
+#include <Eigen/Core>
+#include <cstddef>
+#include <cstdint>
+
+namespace grainflow {
+
+using Vec3 = Eigen::Vector3d;
+using Index = std::ptrdiff_t;
+
+/// Standard gravity, pointing in -z (the column axis is z, the inlet is at z = 0).
+inline constexpr double standard_gravity = 9.81;
+inline constexpr double pi = 3.14159265358979323846;
+
+inline Vec3 gravity_vector() { return {0.0, 0.0, -standard_gravity}; }
+
+inline constexpr double sphere_volume(double radius) { return 4.0 / 3.0 * pi * radius * radius * radius; }
+
+}  // namespace grainflow

@@ -1,0 +1,28 @@
+find_package(Catch2 2.13 REQUIRED CONFIG)
+include(Catch)
+
+# One Catch2 main, compiled once for every test program.
+add_library(grainflow_catch_main STATIC catch_main.cpp)
+target_link_libraries(grainflow_catch_main PUBLIC Catch2::Catch2 grainflow_dev_flags)
+
+# One test program per area: every tests/<area>/*.cpp joins test_<area>.
+file(GLOB _areas LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(area IN LISTS _areas)
+  if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${area} AND NOT area STREQUAL "consumer")
+    file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
+    if(_sources)
+      add_executable(test_${area} ${_sources})
+      target_link_libraries(test_${area} PRIVATE grainflow_catch_main grainflow::io grainflow_dev_flags)
+      target_compile_definitions(test_${area} PRIVATE GRAINFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+        GRAINFLOW_BINARY_DIR="${PROJECT_BINARY_DIR}")
+      catch_discover_tests(test_${area} TEST_PREFIX "${area}: " PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
+    endif()
+  endif()
+endforeach()
+
+# A downstream project that finds the installed package and builds against it.
+add_test(NAME "package: downstream find_package consumer"
+  COMMAND ${CMAKE_COMMAND} -DGRAINFLOW_BINARY_DIR=${PROJECT_BINARY_DIR}
+          -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_work
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)

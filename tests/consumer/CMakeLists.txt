@@ -1,0 +1,7 @@
+cmake_minimum_required(VERSION 3.20)
+project(grainflow_consumer C CXX)
+find_package(grainflow CONFIG REQUIRED)
+add_executable(consumer consumer.cpp)
+target_link_libraries(consumer PRIVATE grainflow::grainflow)
+add_executable(consumer_io consumer_io.cpp)
+target_link_libraries(consumer_io PRIVATE grainflow::io)

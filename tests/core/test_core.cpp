@@ -1,0 +1,55 @@
+#include <catch2/catch.hpp>
+#include <grainflow/core/random.hpp>
+#include <grainflow/geometry/column.hpp>
+#include <grainflow/particles/material.hpp>
+#include <grainflow/particles/particle_set.hpp>
+
+using namespace grainflow;
+
+TEST_CASE("cylinder column has the open cross-section pi D^2/4 and three walls") {
+    auto c = geometry::Column::cylinder(0.14, 0.45);
+    CHECK(c.cross_section_area() == Approx(pi * 0.14 * 0.14 / 4).epsilon(1e-14));
+    CHECK(c.walls().size() == 3);
+    CHECK(c.contains({0.06, 0.0, 0.1}, 0.002));
+    CHECK_FALSE(c.contains({0.069, 0.0, 0.1}, 0.002));
+    CHECK_THROWS_WITH(geometry::Column::cylinder(-1.0, 0.45), Catch::Contains("column diameter = -1"));
+}
+
+TEST_CASE("Hertz pair coefficients follow the LIGGGHTS mixing rules") {
+    particles::Material glass;
+    auto c = particles::mix(glass, glass);
+    const double e = glass.youngs_modulus, nu = glass.poisson_ratio;
+    CHECK(c.effective_youngs == Approx(e / (2 * (1 - nu * nu))).epsilon(1e-14));
+    CHECK(c.effective_shear == Approx(e / (4 * (2 - nu) * (1 + nu))).epsilon(1e-14));
+    // beta(e) = ln e / sqrt(ln^2 e + pi^2); e = 0.6 gives -0.160493
+    CHECK(c.damping_beta == Approx(-0.1604930).epsilon(1e-6));
+    glass.restitution = 1.5;
+    CHECK_THROWS_WITH(particles::SpeciesTable(std::vector<particles::Material>{glass}),
+                      Catch::Contains("coefficient of restitution = 1.5"));
+}
+
+TEST_CASE("particle set fields permute together") {
+    particles::ParticleSet p;
+    p.add({0, 0, 1}, 1e-3, 2230, 0);
+    p.add({0, 0, 2}, 2e-3, 2230, 1);
+    std::vector<std::uint32_t> order{1, 0};
+    p.permute(order);
+    CHECK(p.id[0] == 1);
+    CHECK(p.radius[0] == 2e-3);
+    CHECK(p.position[0].z() == 2.0);
+    CHECK(p.species[1] == 0);
+    CHECK_THROWS_WITH(p.add({0, 0, 0}, 0.0, 2230, 0), Catch::Contains("particle radius = 0"));
+}
+
+TEST_CASE("random numbers are reproducible and uniform") {
+    Random a(7), b(7);
+    double sum = 0.0;
+    for (int i = 0; i < 100000; ++i) {
+        const double x = a.uniform();
+        REQUIRE(x == b.uniform());
+        REQUIRE(x >= 0.0);
+        REQUIRE(x < 1.0);
+        sum += x;
+    }
+    CHECK(sum / 100000 == Approx(0.5).margin(0.005));
+}
