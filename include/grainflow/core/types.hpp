@@ -2,6 +2,7 @@
 // grainflow works in SI units throughout: metres, kilograms, seconds, newtons, pascals.
 // No name carries a unit suffix; this line is the one place the unit system is stated.
 #include <Eigen/Core>
+#include <Eigen/Geometry>  // cross products
 #include <cstddef>
 #include <cstdint>
 

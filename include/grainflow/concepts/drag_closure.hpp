@@ -1,0 +1,27 @@
+#pragma once
+#include <grainflow/core/types.hpp>
+#include <grainflow/media.hpp>
+#include <concepts>
+#include <string_view>
+
+namespace grainflow::coupling {
+
+/// A drag closure: the drag on one particle of diameter `d` at the local fluid fraction `af`,
+/// written as F_drag,i = beta_i (u - v_i) with a scalar coefficient beta_i (kg/s) that depends on
+/// the slip only through its magnitude. The coupling uses beta_i twice: in the particle force and,
+/// summed per cell, in the semi-implicit exchange coefficient K = sum_i beta_i / V_cell.
+///
+/// Requirements on a model of the concept:
+/// - `beta(fluid, d, af, slip_speed)` returns beta_i >= 0, finite for every slip_speed >= 0
+///   (including 0: the Stokes-like limit), for 0 < af <= 1 and d > 0; noexcept, no allocation.
+/// - `force(fluid, d, af, slip)` returns beta_i(|slip|) * slip, slip = u - v_i.
+/// - `name` is a short identifier used in output and on the command line.
+template <class C>
+concept DragClosure = requires(const C& c, const media::Fluid& fluid, double d, double af, double slip_speed,
+                               const Vec3& slip) {
+    { c.beta(fluid, d, af, slip_speed) } noexcept -> std::same_as<double>;
+    { c.force(fluid, d, af, slip) } noexcept -> std::same_as<Vec3>;
+    { C::name } -> std::convertible_to<std::string_view>;
+};
+
+}  // namespace grainflow::coupling

@@ -1,0 +1,156 @@
+#pragma once
+#include <grainflow/core/types.hpp>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <span>
+#include <vector>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace grainflow::dem {
+
+/// Uniform cell grid for neighbour search. Points outside the box are clamped into the edge
+/// cells, so a particle pressed into a wall is still found.
+struct CellGrid {
+    Vec3 origin = Vec3::Zero();
+    double cell_size = 1.0;
+    int nx = 1, ny = 1, nz = 1;
+
+    CellGrid() = default;
+    CellGrid(const Vec3& lo, const Vec3& hi, double min_cell_size) : origin(lo) {
+        const Vec3 extent = hi - lo;
+        auto count = [&](double e) { return std::max(1, static_cast<int>(std::floor(e / min_cell_size))); };
+        nx = count(extent.x());
+        ny = count(extent.y());
+        nz = count(extent.z());
+        // Cells at least min_cell_size wide in every direction: the 27-cell stencil then holds
+        // every pair within the cut-off.
+        cell_size = std::max({extent.x() / nx, extent.y() / ny, extent.z() / nz, min_cell_size});
+    }
+    std::size_t size() const { return static_cast<std::size_t>(nx) * ny * nz; }
+    int clamp_coordinate(double v, double o, int n) const {
+        const int c = static_cast<int>(std::floor((v - o) / cell_size));
+        return std::clamp(c, 0, n - 1);
+    }
+    std::uint32_t cell_of(const Vec3& x) const {
+        const int i = clamp_coordinate(x.x(), origin.x(), nx);
+        const int j = clamp_coordinate(x.y(), origin.y(), ny);
+        const int k = clamp_coordinate(x.z(), origin.z(), nz);
+        return static_cast<std::uint32_t>((k * ny + j) * nx + i);
+    }
+};
+
+/// Half Verlet list in compressed rows: partners of i are partners[offsets[i] .. offsets[i+1]),
+/// all with index > i, sorted, within r_i + r_j + skin. Every entry carries the contact history
+/// of its pair, and the history survives a rebuild and a re-ordering of the particles.
+template <class History>
+class VerletList {
+public:
+    std::vector<std::uint32_t> offsets{0};
+    std::vector<std::uint32_t> partners;
+    std::vector<History> history;
+
+    std::size_t size() const { return partners.size(); }
+    std::size_t particles() const { return offsets.size() - 1; }
+
+    /// Rebuilds the list for positions `x` (radii `r`) with cells listed in `cell_start`/`members`
+    /// (members of cell c are members[cell_start[c] .. cell_start[c+1])). `old_of_new[i]` is the
+    /// index particle i had at the previous build (empty: unchanged order). Histories of pairs
+    /// that stay in the list are carried over; new pairs start from zero.
+    void rebuild(std::span<const Vec3> x, std::span<const double> r, double skin, const CellGrid& grid,
+                 std::span<const std::uint32_t> cell_of, std::span<const std::uint32_t> cell_start,
+                 std::span<const std::uint32_t> members, std::span<const std::uint32_t> old_of_new, int threads) {
+        const std::size_t n = x.size();
+        old_offsets_.swap(offsets);
+        old_partners_.swap(partners);
+        old_history_.swap(history);
+        const bool had_list = old_offsets_.size() == n + 1;
+        offsets.assign(n + 1, 0);
+        const int nthreads = std::max(1, threads);
+        thread_partners_.resize(nthreads);
+        thread_begin_.assign(nthreads + 1, 0);
+
+#pragma omp parallel num_threads(nthreads)
+        {
+#ifdef _OPENMP
+            const int t = omp_get_thread_num();
+            const int nt = omp_get_num_threads();
+#else
+            const int t = 0, nt = 1;
+#endif
+            const std::size_t begin = n * t / nt, end = n * (t + 1) / nt;
+            auto& local = thread_partners_[t];
+            local.clear();
+            for (std::size_t i = begin; i < end; ++i) {
+                const std::size_t first = local.size();
+                const std::uint32_t c = cell_of[i];
+                const int ci = static_cast<int>(c % grid.nx);
+                const int cj = static_cast<int>((c / grid.nx) % grid.ny);
+                const int ck = static_cast<int>(c / (static_cast<std::uint32_t>(grid.nx) * grid.ny));
+                const Vec3 xi = x[i];
+                const double ri = r[i] + skin;
+                for (int dk = -1; dk <= 1; ++dk) {
+                    const int kk = ck + dk;
+                    if (kk < 0 || kk >= grid.nz) continue;
+                    for (int dj = -1; dj <= 1; ++dj) {
+                        const int jj = cj + dj;
+                        if (jj < 0 || jj >= grid.ny) continue;
+                        for (int di = -1; di <= 1; ++di) {
+                            const int ii = ci + di;
+                            if (ii < 0 || ii >= grid.nx) continue;
+                            const std::size_t cell = (static_cast<std::size_t>(kk) * grid.ny + jj) * grid.nx + ii;
+                            for (std::uint32_t m = cell_start[cell]; m < cell_start[cell + 1]; ++m) {
+                                const std::uint32_t j = members[m];
+                                if (j <= i) continue;
+                                const double cut = ri + r[j];
+                                if ((xi - x[j]).squaredNorm() < cut * cut) local.push_back(j);
+                            }
+                        }
+                    }
+                }
+                std::sort(local.begin() + first, local.end());
+                offsets[i + 1] = static_cast<std::uint32_t>(local.size() - first);
+            }
+            thread_begin_[t + 1] = local.size();
+#pragma omp barrier
+#pragma omp single
+            {
+                for (std::size_t i = 0; i < n; ++i) offsets[i + 1] += offsets[i];
+                partners.resize(offsets[n]);
+                history.resize(offsets[n]);
+            }
+            std::copy(local.begin(), local.end(), partners.begin() + offsets[begin]);
+            for (std::size_t i = begin; i < end; ++i) {
+                for (std::uint32_t k = offsets[i]; k < offsets[i + 1]; ++k) {
+                    history[k] = had_list ? carried_history(i, partners[k], old_of_new) : History{};
+                }
+            }
+        }
+    }
+
+private:
+    /// The history the pair (i, j) had at the previous build, in the current orientation.
+    History carried_history(std::size_t i, std::uint32_t j, std::span<const std::uint32_t> old_of_new) const {
+        const std::uint32_t oi = old_of_new.empty() ? static_cast<std::uint32_t>(i) : old_of_new[i];
+        const std::uint32_t oj = old_of_new.empty() ? j : old_of_new[j];
+        const std::uint32_t owner = std::min(oi, oj), other = std::max(oi, oj);
+        for (std::uint32_t k = old_offsets_[owner]; k < old_offsets_[owner + 1]; ++k) {
+            if (old_partners_[k] == other) {
+                History h = old_history_[k];
+                if (owner != oi) h.flip();  // the pair's normal now points the other way
+                return h;
+            }
+            if (old_partners_[k] > other) break;
+        }
+        return History{};
+    }
+
+    std::vector<std::uint32_t> old_offsets_, old_partners_;
+    std::vector<History> old_history_;
+    std::vector<std::vector<std::uint32_t>> thread_partners_;
+    std::vector<std::size_t> thread_begin_;
+};
+
+}  // namespace grainflow::dem

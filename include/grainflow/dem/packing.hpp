@@ -1,0 +1,153 @@
+#pragma once
+#include <grainflow/core/error.hpp>
+#include <grainflow/core/random.hpp>
+#include <grainflow/dem/dem_solver.hpp>
+#include <grainflow/geometry/column.hpp>
+#include <grainflow/particles/insertion.hpp>
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <map>
+
+namespace grainflow::dem {
+
+/// One species of a bed: its diameter and the mass of it in the bed.
+struct SpeciesAmount {
+    double diameter = 3.0e-3;
+    double mass = 1.0;
+};
+
+/// How to build and settle a layered binary bed. Defaults: the reference study's bed.
+struct LayeredBedSpec {
+    SpeciesAmount small{3.0e-3, 1.0};
+    SpeciesAmount large{4.0e-3, 1.0};
+    particles::Material material{};
+    std::uint64_t seed = 42;
+    double time_step = 5.0e-6;
+    int threads = 0;
+    /// Settled when the mean kinetic energy per particle (translation + rotation) is below this.
+    double kinetic_energy_threshold = 1.0e-10;
+    double max_settle_time = 5.0;  ///< error if not settled by then
+    double check_interval = 0.01;  ///< simulated seconds between kinetic-energy checks
+};
+
+/// Bed height and solid fraction of a packing. The bed height is the mean over the column's
+/// cross-section of the local surface height: the cross-section is divided into square columns
+/// two large diameters wide and in each the highest particle top (z + r) is taken. The solid
+/// fraction is the particles' volume over the column volume below that height.
+struct BedReport {
+    std::size_t particles = 0;
+    double bed_height = 0.0;
+    double solid_fraction = 0.0;
+    double settle_time = 0.0;
+    std::uint64_t steps = 0;
+    double wall_seconds = 0.0;
+    double kinetic_energy_per_particle = 0.0;
+};
+
+inline double bed_surface_height(const particles::ParticleSet& p, const geometry::Column& column) {
+    const double w = 4.0 * p.max_radius();
+    const geometry::Box3 box = column.bounding_box();
+    const int nx = std::max(1, static_cast<int>(box.extent().x() / w));
+    const int ny = std::max(1, static_cast<int>(box.extent().y() / w));
+    std::vector<double> top(static_cast<std::size_t>(nx) * ny, -1.0);
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        const int ix = std::clamp(static_cast<int>((p.position[i].x() - box.lo.x()) / box.extent().x() * nx), 0, nx - 1);
+        const int iy = std::clamp(static_cast<int>((p.position[i].y() - box.lo.y()) / box.extent().y() * ny), 0, ny - 1);
+        auto& t = top[static_cast<std::size_t>(iy) * nx + ix];
+        t = std::max(t, p.position[i].z() + p.radius[i]);
+    }
+    double sum = 0.0;
+    int used = 0;
+    for (int iy = 0; iy < ny; ++iy)
+        for (int ix = 0; ix < nx; ++ix) {
+            const double x = box.lo.x() + (ix + 0.5) * box.extent().x() / nx;
+            const double y = box.lo.y() + (iy + 0.5) * box.extent().y() / ny;
+            const double t = top[static_cast<std::size_t>(iy) * nx + ix];
+            // Only surface columns whose centre is well inside the wall count (the wall disturbs the top).
+            if (t > 0.0 && column.contains_xy(x, y, 0.5 * w)) {
+                sum += t;
+                ++used;
+            }
+        }
+    return used ? sum / used : 0.0;
+}
+
+inline BedReport bed_report(const particles::ParticleSet& p, const geometry::Column& column) {
+    BedReport r;
+    r.particles = p.size();
+    r.bed_height = bed_surface_height(p, column);
+    r.solid_fraction = r.bed_height > 0 ? p.total_volume() / (column.cross_section_area() * r.bed_height) : 0.0;
+    r.kinetic_energy_per_particle = p.empty() ? 0.0 : p.kinetic_energy() / static_cast<double>(p.size());
+    return r;
+}
+
+/// Settles a DEM system under gravity until the mean kinetic energy per particle falls below the
+/// threshold, checked every `check_interval` after the free-fall time of the highest particle.
+/// `progress(time, ke_per_particle)` is called at each check.
+template <class Solver>
+BedReport settle(Solver& dem, double ke_threshold, double max_time, double check_interval,
+                 const std::function<void(double, double)>& progress = {}) {
+    auto t0 = std::chrono::steady_clock::now();
+    auto& p = dem.particles();
+    double top = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i) top = std::max(top, p.position[i].z());
+    const double g = std::max(1e-12, dem.settings().gravity.norm());
+    const double fall_time = std::sqrt(2.0 * top / g);
+    const auto steps_per_check = std::max<std::uint64_t>(1, std::llround(check_interval / dem.time_step()));
+    const double start = dem.time();
+    double ke = INFINITY;
+    while (true) {
+        dem.run(steps_per_check);
+        ke = p.kinetic_energy() / static_cast<double>(p.size());
+        if (progress) progress(dem.time(), ke);
+        if (dem.time() - start > fall_time && ke < ke_threshold) break;
+        if (dem.time() - start > max_time)
+            throw run_error(fmt::format("the bed did not settle within {} s: kinetic energy per particle is {:.3g} J, "
+                                        "above the threshold {:.3g} J; raise the time limit or the threshold",
+                                        max_time, ke, ke_threshold));
+    }
+    BedReport r = bed_report(p, dem.column());
+    r.settle_time = dem.time() - start;
+    r.steps = dem.step_count();
+    r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    r.kinetic_energy_per_particle = ke;
+    return r;
+}
+
+/// Inserts the binary bed, large particles (species 1) in the lower region and small ones
+/// (species 0) above, with counts computed from the masses, without overlap; deterministic for
+/// a given seed.
+inline particles::ParticleSet insert_layered_binary_bed(const geometry::Column& column, const LayeredBedSpec& spec) {
+    spec.material.validate("bed material");
+    const double rho = spec.material.density;
+    const std::size_t n_large = particles::particle_count_for_mass(spec.large.mass, spec.large.diameter, rho);
+    const std::size_t n_small = particles::particle_count_for_mass(spec.small.mass, spec.small.diameter, rho);
+    particles::ParticleSet p;
+    p.reserve(n_large + n_small);
+    Random rng(spec.seed);
+    const double z = particles::insert_lattice_layers(p, column, n_large, 0.5 * spec.large.diameter, rho, 1, 0.0, rng);
+    particles::insert_lattice_layers(p, column, n_small, 0.5 * spec.small.diameter, rho, 0, z, rng);
+    return p;
+}
+
+/// Builds and settles the layered binary bed of the reference study (or any such bed).
+/// Species 0 are the small particles, species 1 the large ones.
+template <ContactLaw Law = HertzMindlin, RollingResistance Rolling = rolling::ConstantTorque>
+std::pair<particles::ParticleSet, BedReport> layered_binary_bed(
+    const geometry::Column& column, const LayeredBedSpec& spec,
+    const std::function<void(double, double)>& progress = {}) {
+    auto p = insert_layered_binary_bed(column, spec);
+    particles::SpeciesTable species({spec.material, spec.material}, spec.material);
+    DemSettings s;
+    s.time_step = spec.time_step;
+    s.threads = spec.threads;
+    DemSolver<Law, Rolling> dem(std::move(p), species, column, s);
+    BedReport r = settle(dem, spec.kinetic_energy_threshold, spec.max_settle_time, spec.check_interval, progress);
+    auto out = dem.particles();
+    for (auto& v : out.velocity) v.setZero();
+    for (auto& w : out.angular_velocity) w.setZero();
+    return {std::move(out), r};
+}
+
+}  // namespace grainflow::dem

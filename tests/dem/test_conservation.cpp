@@ -1,0 +1,154 @@
+// Energy conservation, contact history across rebuilds and re-sorts, settled packings.
+#include "dem_test_util.hpp"
+#include <catch2/catch.hpp>
+#include <grainflow/dem/contact/linear_spring_dashpot.hpp>
+#include <grainflow/dem/packing.hpp>
+
+using namespace grainflow;
+using grainflow::testing::glass_species;
+using grainflow::testing::settings;
+
+namespace {
+// Total energy: kinetic (translation + rotation) + gravitational + Hertz elastic energy
+// (8/15 E* sqrt(R*) dn^(5/2) per contact, the integral of kn dn over dn).
+template <class Dem>
+double total_energy(const Dem& dem) {
+    const auto& p = dem.particles();
+    double e = p.kinetic_energy();
+    for (std::size_t i = 0; i < p.size(); ++i) e += p.mass[i] * standard_gravity * p.position[i].z();
+    const double estar = dem.species().pair(0, 0).effective_youngs;
+    dem.for_each_contact([&](std::size_t i, std::size_t j, const dem::ContactResult&) {
+        const double overlap = p.radius[i] + p.radius[j] - (p.position[i] - p.position[j]).norm();
+        const double reff = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
+        e += 8.0 / 15.0 * estar * std::sqrt(reff) * std::pow(overlap, 2.5);
+    });
+    const double estar_wall = dem.species().wall(0).effective_youngs;
+    const auto box = dem.column().bounding_box();
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        const double r = p.radius[i];
+        const Vec3& x = p.position[i];
+        for (int a = 0; a < 3; ++a)
+            for (double gap : {x[a] - box.lo[a], box.hi[a] - x[a]})
+                if (gap < r) e += 8.0 / 15.0 * estar_wall * std::sqrt(r) * std::pow(r - gap, 2.5);
+    }
+    return e;
+}
+}  // namespace
+
+TEST_CASE("elastic frictionless particles in a box conserve energy to 1e-4 over 1e4 steps", "[dem][physics]") {
+    particles::ParticleSet p;
+    Random rng(3);
+    const double r = 1.5e-3;
+    for (int k = 0; k < 4; ++k)
+        for (int j = 0; j < 4; ++j)
+            for (int i = 0; i < 4; ++i)
+                p.add({-6e-3 + 4e-3 * i, -6e-3 + 4e-3 * j, 2e-3 + 4e-3 * k}, r, 2230.0, 0,
+                      {rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3)});
+    dem::DemSolver<> dem(p, glass_species(1.0, 0.0), geometry::Column::box(0.016, 0.016, 0.02),
+                         settings(2e-6, gravity_vector()));
+    const double e0 = total_energy(dem);
+    double worst = 0.0;
+    for (int s = 0; s < 10000; ++s) {
+        dem.step();
+        if (s % 100 == 99) worst = std::max(worst, std::abs(total_energy(dem) - e0) / e0);
+    }
+    INFO("rebuilds " << dem.timings().rebuilds);
+    CHECK(dem.timings().rebuilds > 5);  // the test must cross list rebuilds and re-sorts
+    CHECK(worst < 1e-4);
+}
+
+TEST_CASE("contact history survives a Verlet rebuild and a re-sort: a resting stack keeps its forces",
+          "[dem][history]") {
+    // A pyramid-ish heap: particles resting on each other and on the floor, with friction, so
+    // tangential springs carry load. A rebuild that lost the history would change the forces.
+    particles::ParticleSet p;
+    Random rng(11);
+    const double r = 1.5e-3;
+    for (int k = 0; k < 3; ++k)
+        for (int j = 0; j < 5; ++j)
+            for (int i = 0; i < 5; ++i)
+                p.add({-8e-3 + 3.3e-3 * i + rng.uniform(-2e-4, 2e-4), -8e-3 + 3.3e-3 * j + rng.uniform(-2e-4, 2e-4),
+                       1.6e-3 + 3.2e-3 * k},
+                      r, 2230.0, 0);
+    auto s = settings(5e-6, gravity_vector());
+    dem::DemSolver<> dem(p, glass_species(0.6, 0.5, 0.0), geometry::Column::box(0.02, 0.02, 0.03), s);
+    dem.run(60000);  // settle 0.3 s
+    dem.recompute_forces();  // forces of this very state (the step's were of mid-step velocities)
+    const auto& q = dem.particles();
+    // Reverse the particle order (the history must follow the pairs), rebuild, compare.
+    std::vector<Vec3> f_before(q.size()), t_before(q.size());
+    for (std::size_t i = 0; i < q.size(); ++i) {
+        f_before[q.id[i]] = q.force[i];
+        t_before[q.id[i]] = q.torque[i];
+    }
+    double shear_sum = 0.0;
+    for (const auto& h : dem.neighbor_list().history) shear_sum += h.shear.norm();
+    REQUIRE(shear_sum > 0.0);  // tangential springs are loaded
+    std::vector<std::uint32_t> reverse(q.size());
+    for (std::size_t i = 0; i < q.size(); ++i) reverse[i] = static_cast<std::uint32_t>(q.size() - 1 - i);
+    dem.reorder_for_test(reverse);
+    double worst = 0.0, scale = 0.0;
+    for (std::size_t i = 0; i < q.size(); ++i) {
+        worst = std::max({worst, (q.force[i] - f_before[q.id[i]]).norm(), (q.torque[i] - t_before[q.id[i]]).norm() / r});
+        scale = std::max(scale, q.mass[i] * standard_gravity);
+    }
+    CHECK(worst < 1e-12 * scale);
+    // The control: the same rebuild with the history wiped gives different forces.
+    dem.clear_history_for_test();
+    double changed = 0.0;
+    for (std::size_t i = 0; i < q.size(); ++i) changed = std::max(changed, (q.force[i] - f_before[q.id[i]]).norm());
+    CHECK(changed > 1e-3 * scale);
+}
+
+TEST_CASE("a settled monodisperse bed has a solid fraction between 0.57 and 0.64, reproducibly", "[dem][packing]") {
+    auto column = geometry::Column::cylinder(0.03, 0.1);
+    dem::LayeredBedSpec spec;
+    spec.small = {3e-3, 0.03};
+    spec.large = {3e-3, 0.0};  // one size only
+    spec.seed = 5;
+    spec.threads = 1;
+    spec.time_step = 2e-5;
+    auto [bed, report] = dem::layered_binary_bed(column, spec);
+    INFO("particles " << report.particles << " height " << report.bed_height << " settled in " << report.settle_time);
+    // Bulk solid fraction away from the wall and the surface: centres counted in an inner region
+    // (the surface layer and one diameter next to walls are left out).
+    CHECK(report.particles == particles::particle_count_for_mass(0.03, 3e-3, 2230.0));
+    const double r_in = 0.015 - 3e-3, z_lo = 3e-3, z_hi = report.bed_height - 4e-3;
+    double v = 0.0;
+    for (std::size_t i = 0; i < bed.size(); ++i) {
+        const Vec3& x = bed.position[i];
+        if (x.head<2>().norm() < r_in && x.z() > z_lo && x.z() < z_hi) v += sphere_volume(bed.radius[i]);
+    }
+    const double bulk = v / (pi * r_in * r_in * (z_hi - z_lo));
+    INFO("bulk solid fraction " << bulk << ", overall " << report.solid_fraction);
+    CHECK(bulk > 0.57);
+    CHECK(bulk < 0.64);
+    auto [again, report2] = dem::layered_binary_bed(column, spec);
+    REQUIRE(again.size() == bed.size());
+    bool same = true;
+    for (std::size_t i = 0; i < bed.size(); ++i) same = same && again.position[i] == bed.position[i];
+    CHECK(same);
+    CHECK(report2.bed_height == report.bed_height);
+}
+
+TEST_CASE("a time step above the Rayleigh limit is refused with the limit in the message", "[dem][input]") {
+    particles::ParticleSet p;
+    p.add({0, 0, 0.01}, 1.5e-3, 2230.0, 0);
+    particles::Material glass;
+    const double limit = dem::rayleigh_time_step(glass, 1.5e-3);
+    CHECK(limit == Approx(1.23e-4).epsilon(0.01));  // physics.md: 1.23e-4 s for the paper's beads
+    CHECK_THROWS_WITH(dem::DemSolver<>(p, glass_species(0.6), geometry::Column::box(0.02, 0.02, 0.02), settings(2e-4)),
+                      Catch::Contains("above the Rayleigh limit"));
+}
+
+TEST_CASE("the linear spring-dashpot restores the pair's restitution", "[dem][physics]") {
+    particles::ParticleSet p;
+    const double r = 1.5e-3;
+    p.add({0, 0, 1.1 * r}, r, 2230.0, 0, {0, 0, -0.5});
+    for (double e : {0.3, 0.9}) {
+        dem::DemSolver<dem::LinearSpringDashpot, dem::rolling::None> dem(
+            p, glass_species(e, 0.0), geometry::Column::box(0.02, 0.02, 0.02), settings(1e-6), {.normal_stiffness = 500.0});
+        dem.run(3000);
+        CHECK(dem.particles().velocity[0].z() / 0.5 == Approx(e).epsilon(0.01));
+    }
+}
