@@ -20,3 +20,11 @@ inline Vec3 gravity_vector() { return {0.0, 0.0, -standard_gravity}; }
 inline constexpr double sphere_volume(double radius) { return 4.0 / 3.0 * pi * radius * radius * radius; }
 
 }  // namespace grainflow
+
+/// Forces inlining of small kernels called in per-contact loops (the compiler's heuristics give
+/// up on them once the loop body is large).
+#if defined(__GNUC__)
+#define GRAINFLOW_INLINE [[gnu::always_inline]] inline
+#else
+#define GRAINFLOW_INLINE inline
+#endif

@@ -377,7 +377,7 @@ private:
                     }
                     const double dist = std::sqrt(dist2);
                     ContactGeometry cg;
-                    cg.normal = d / dist;
+                    cg.normal = d * (1.0 / dist);
                     cg.overlap = rsum - dist;
                     const double cri = ri - 0.5 * cg.overlap, crj = rj - 0.5 * cg.overlap;
                     const Vec3 wj = p_.angular_velocity[j];

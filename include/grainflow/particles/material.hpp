@@ -39,6 +39,16 @@ struct PairCoefficients {
     double restitution = 1.0;
     double friction = 0.0;
     double rolling_friction = 0.0;
+    // Derived, so the contact kernel takes no square root it need not:
+    double sqrt_2e = 0.0;  ///< sqrt(2 E*)
+    double sqrt_8g = 0.0;  ///< sqrt(8 G*)
+    double damping = 0.0;  ///< -2 sqrt(5/6) beta, >= 0
+
+    void update_derived() {
+        sqrt_2e = std::sqrt(2.0 * effective_youngs);
+        sqrt_8g = std::sqrt(8.0 * effective_shear);
+        damping = -2.0 * 0.91287092917527685576 * damping_beta;
+    }
 };
 
 inline double damping_beta(double restitution) {
@@ -60,6 +70,7 @@ inline PairCoefficients mix(const Material& a, const Material& b) {
     c.friction = 0.5 * (a.friction + b.friction);
     c.rolling_friction = 0.5 * (a.rolling_friction + b.rolling_friction);
     c.damping_beta = damping_beta(c.restitution);
+    c.update_derived();
     return c;
 }
 
@@ -91,6 +102,7 @@ public:
             c->damping_beta = damping_beta(restitution);
             c->friction = friction;
             c->rolling_friction = rolling_friction;
+            c->update_derived();
         }
     }
 

@@ -20,7 +20,7 @@ struct HertzMindlin {
     static constexpr double sqrt_five_sixths = 0.91287092917527685576;
     bool limit_force = false;
 
-    ContactResult normal_force(const ContactGeometry& g, const particles::PairCoefficients& c) const {
+    GRAINFLOW_INLINE ContactResult normal_force(const ContactGeometry& g, const particles::PairCoefficients& c) const {
         const double sqrt_rd = std::sqrt(g.effective_radius * g.overlap);
         const double kn = 4.0 / 3.0 * c.effective_youngs * sqrt_rd;
         const double sn = 2.0 * c.effective_youngs * sqrt_rd;
@@ -31,15 +31,16 @@ struct HertzMindlin {
         return {fn * g.normal, fn_elastic, std::abs(fn), kn};
     }
 
-    ContactResult evaluate(const ContactGeometry& g, const particles::PairCoefficients& c, Vec3& shear,
-                           double dt) const {
+    GRAINFLOW_INLINE ContactResult evaluate(const ContactGeometry& g, const particles::PairCoefficients& c,
+                                            Vec3& shear, double dt) const {
         const Vec3& n = g.normal;
         const double sqrt_rd = std::sqrt(g.effective_radius * g.overlap);
         const double kn = 4.0 / 3.0 * c.effective_youngs * sqrt_rd;
         const double kt = 8.0 * c.effective_shear * sqrt_rd;
-        const double damping = -2.0 * sqrt_five_sixths * c.damping_beta;
-        const double gn = damping * std::sqrt(2.0 * c.effective_youngs * sqrt_rd * g.effective_mass);
-        const double gt = damping * std::sqrt(kt * g.effective_mass);
+        // sqrt(Sn m*) and sqrt(St m*) share sqrt(sqrt(R* dn) m*): one root for both dampings.
+        const double root = c.damping * std::sqrt(sqrt_rd * g.effective_mass);
+        const double gn = c.sqrt_2e * root;
+        const double gt = c.sqrt_8g * root;
 
         const double vn = g.relative_velocity.dot(n);
         const Vec3 vt = g.relative_velocity - vn * n;
@@ -49,12 +50,12 @@ struct HertzMindlin {
         shear += vt * dt;
         shear -= shear.dot(n) * n;  // keep the history in the current tangent plane
         Vec3 ft = -kt * shear;
-        const double ft_spring = ft.norm();
+        const double ft_spring2 = ft.squaredNorm();
         const double ft_limit = c.friction * std::abs(fn);
-        if (ft_spring > ft_limit) {
-            if (ft_spring > 0.0) {
-                ft *= ft_limit / ft_spring;
-                shear = -ft / kt;
+        if (ft_spring2 > ft_limit * ft_limit) {
+            if (ft_spring2 > 0.0) {
+                ft *= ft_limit / std::sqrt(ft_spring2);
+                shear = ft * (-1.0 / kt);
             } else {
                 ft.setZero();
             }

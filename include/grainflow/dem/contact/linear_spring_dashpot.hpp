@@ -12,7 +12,7 @@ struct LinearSpringDashpot {
     double tangential_ratio = 2.0 / 7.0;  ///< kt / kn
     bool limit_force = false;  ///< clamp Fn at 0, as HertzMindlin::limit_force
 
-    ContactResult normal_force(const ContactGeometry& g, const particles::PairCoefficients& c) const {
+    GRAINFLOW_INLINE ContactResult normal_force(const ContactGeometry& g, const particles::PairCoefficients& c) const {
         const double kn = normal_stiffness;
         const double gn = -2.0 * c.damping_beta * std::sqrt(kn * g.effective_mass);
         const double vn = g.relative_velocity.dot(g.normal);
@@ -21,7 +21,7 @@ struct LinearSpringDashpot {
         return {fn * g.normal, fn_elastic, std::abs(fn), kn};
     }
 
-    ContactResult evaluate(const ContactGeometry& g, const particles::PairCoefficients& c, Vec3& shear,
+    GRAINFLOW_INLINE ContactResult evaluate(const ContactGeometry& g, const particles::PairCoefficients& c, Vec3& shear,
                            double dt) const {
         const Vec3& n = g.normal;
         const double kn = normal_stiffness;

@@ -13,7 +13,7 @@ struct NoHistory {
 /// No rolling resistance.
 struct None {
     using history_type = NoHistory;
-    Vec3 torque(const RollingGeometry&, history_type&, double) const { return Vec3::Zero(); }
+    GRAINFLOW_INLINE Vec3 torque(const RollingGeometry&, history_type&, double) const { return Vec3::Zero(); }
 };
 
 /// Constant directional torque, as LIGGGHTS `rolling_friction cdt`:
@@ -21,7 +21,7 @@ struct None {
 /// LIGGGHTS uses the elastic part kn dn of the normal force, not the damped total.
 struct ConstantTorque {
     using history_type = NoHistory;
-    Vec3 torque(const RollingGeometry& g, history_type&, double) const {
+    GRAINFLOW_INLINE Vec3 torque(const RollingGeometry& g, history_type&, double) const {
         const Vec3 wt = g.relative_angular_velocity - g.relative_angular_velocity.dot(g.normal) * g.normal;
         const double wt_norm = wt.norm();
         if (!(wt_norm > 0.0)) return Vec3::Zero();
@@ -41,7 +41,7 @@ struct SpringTorque {
 /// rolling angle and is capped at mu_r R* |Fn|.
 struct ElasticPlasticSpringDashpot {
     using history_type = SpringTorque;
-    Vec3 torque(const RollingGeometry& g, history_type& h, double dt) const {
+    GRAINFLOW_INLINE Vec3 torque(const RollingGeometry& g, history_type& h, double dt) const {
         const Vec3 wt = g.relative_angular_velocity - g.relative_angular_velocity.dot(g.normal) * g.normal;
         const double kr =
             2.25 * g.normal_stiffness * g.rolling_friction * g.rolling_friction * g.effective_radius * g.effective_radius;

@@ -1,0 +1,79 @@
+#pragma once
+// Options shared by the bed programs (settle_bed, water_bed, air_bed, sweep, bench_dem): the
+// column, the two species and the material. Declared once so every program spells them alike.
+#include <grainflow/app/options.hpp>
+#include <grainflow/dem/packing.hpp>
+#include <grainflow/geometry/column.hpp>
+#include <string>
+
+namespace grainflow::programs {
+
+/// A small bed that settles in well under a minute; the paper's bed is
+/// --column-diameter 0.14 --mass-small 1 --mass-large 1.
+struct BedDefaults {
+    double column_diameter = 0.05;
+    double column_height = 0.2;
+    double mass_small = 0.05;
+    double mass_large = 0.05;
+};
+
+inline void add_column_options(app::Options& opt, const BedDefaults& d = {}) {
+    opt.add_double("column-diameter", d.column_diameter, "inner diameter of the cylindrical column [m]",
+                   {.min = 0.0, .min_open = true, .max = 10.0});
+    opt.add_double("column-height", d.column_height, "height of the column [m]",
+                   {.min = 0.0, .min_open = true, .max = 100.0});
+    opt.add_string("column", "cylinder", "column shape: 'cylinder' (from --column-diameter/--column-height) or "
+                                         "'box:LX,LY,LZ' in metres");
+}
+
+inline void add_bed_options(app::Options& opt, const BedDefaults& d = {}) {
+    add_column_options(opt, d);
+    opt.add_double("mass-small", d.mass_small, "mass of the small species [kg]", {.min = 0.0, .max = 1e4});
+    opt.add_double("mass-large", d.mass_large, "mass of the large species [kg]", {.min = 0.0, .max = 1e4});
+    opt.add_double("d-small", 3e-3, "diameter of the small particles [m]", {.min = 0.0, .min_open = true, .max = 0.1});
+    opt.add_double("d-large", 4e-3, "diameter of the large particles [m]", {.min = 0.0, .min_open = true, .max = 0.1});
+    opt.add_int("seed", 42, "random seed of the insertion", {.min = 0});
+    app::add_material_options(opt);
+}
+
+/// The column the options describe; `box:LX,LY,LZ` gives a box column.
+inline geometry::Column column_from(const app::Options& opt) {
+    const std::string& shape = opt.text("column");
+    if (shape == "cylinder") return geometry::Column::cylinder(opt.real("column-diameter"), opt.real("column-height"));
+    if (shape.rfind("box:", 0) == 0) {
+        double l[3];
+        std::size_t pos = 4;
+        for (int k = 0; k < 3; ++k) {
+            const std::size_t end = shape.find(',', pos);
+            const std::string part = shape.substr(pos, end == std::string::npos ? std::string::npos : end - pos);
+            try {
+                std::size_t used = 0;
+                l[k] = std::stod(part, &used);
+                if (used != part.size()) throw std::invalid_argument(part);
+            } catch (const std::exception&) {
+                detail::fail("--column {}: '{}' is not a number; write --column box:LX,LY,LZ in metres, e.g. box:0.02,0.005,0.05",
+                             shape, part);
+            }
+            if ((k < 2) != (end != std::string::npos))
+                detail::fail("--column {}: a box needs exactly three lengths, e.g. box:0.02,0.005,0.05", shape);
+            pos = end + 1;
+        }
+        return geometry::Column::box(l[0], l[1], l[2]);
+    }
+    detail::fail("--column {}: the shape must be 'cylinder' or 'box:LX,LY,LZ'", shape);
+}
+
+inline dem::LayeredBedSpec bed_spec_from(const app::Options& opt) {
+    dem::LayeredBedSpec s;
+    s.small = {opt.real("d-small"), opt.real("mass-small")};
+    s.large = {opt.real("d-large"), opt.real("mass-large")};
+    if (s.small.diameter > s.large.diameter)
+        detail::fail("--d-small {} m is larger than --d-large {} m; the small species must be the smaller",
+                     s.small.diameter, s.large.diameter);
+    if (s.small.mass + s.large.mass <= 0.0) detail::fail("--mass-small and --mass-large are both 0: the bed is empty");
+    s.material = app::material_from(opt);
+    s.seed = static_cast<std::uint64_t>(opt.integer("seed"));
+    return s;
+}
+
+}  // namespace grainflow::programs
