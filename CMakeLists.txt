@@ -12,6 +12,7 @@ endif()
 option(GRAINFLOW_BUILD_TESTS "Build the Catch2 test suite" ${GRAINFLOW_TOP_LEVEL})
 option(GRAINFLOW_BUILD_EXAMPLES "Build the example programs" ${GRAINFLOW_TOP_LEVEL})
 option(GRAINFLOW_BUILD_BENCH "Build the benchmarks" ${GRAINFLOW_TOP_LEVEL})
+option(GRAINFLOW_NATIVE "Compile grainflow's own programs for this machine's processor (-march=native)" ON)
 option(GRAINFLOW_SANITIZE "Build tests and examples with -fsanitize=address,undefined" OFF)
 
 if(GRAINFLOW_TOP_LEVEL AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -31,6 +32,9 @@ target_include_directories(grainflow INTERFACE
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(grainflow INTERFACE cxx_std_20)
 target_link_libraries(grainflow INTERFACE Eigen3::Eigen fmt::fmt OpenMP::OpenMP_CXX)
+# Square roots in the contact loops vectorize only when sqrt need not set errno; grainflow never
+# reads errno after a math call.
+target_compile_options(grainflow INTERFACE $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-fno-math-errno>)
 
 # HDF5 output, checkpoints and XDMF: its own target so the core does not pay for HDF5.
 add_library(grainflow_io INTERFACE)
@@ -52,6 +56,9 @@ install(FILES ${PROJECT_BINARY_DIR}/grainflowConfig.cmake ${PROJECT_BINARY_DIR}/
 # Warnings and sanitizers for grainflow's own programs (not exported to users).
 add_library(grainflow_dev_flags INTERFACE)
 target_compile_options(grainflow_dev_flags INTERFACE -Wall -Wextra -Wpedantic)
+if(GRAINFLOW_NATIVE)
+  target_compile_options(grainflow_dev_flags INTERFACE -march=native)
+endif()
 if(GRAINFLOW_SANITIZE)
   target_compile_options(grainflow_dev_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
     -fno-sanitize-recover=undefined)

@@ -5,33 +5,67 @@
 
 namespace grainflow::dem {
 
-/// What a contact law sees of one contact, in the pair frame. `normal` points from j to i (from
-/// the wall to the particle); `relative_velocity` is v_i - v_j at the contact point, rotation
-/// included; `overlap` > 0.
+/// One contact in plain scalars, in the pair frame, so that a loop over many contacts can be
+/// vectorized. `n` points from j to i (from the wall to the particle); `v` is v_i - v_j at the
+/// contact point, rotation included; `s` is the tangential displacement history (in and out);
+/// `f` is the force on i (j gets the opposite).
+struct ContactScalars {
+    double nx, ny, nz;
+    double vx, vy, vz;
+    double overlap;           ///< > 0
+    double effective_radius;  ///< R* = R1 R2 / (R1 + R2); R1 for a wall
+    double effective_mass;    ///< m* = m1 m2 / (m1 + m2); m1 for a wall
+    double sx, sy, sz;
+    double fx = 0, fy = 0, fz = 0;
+    double normal_elastic = 0;    ///< kn * overlap
+    double normal_total = 0;      ///< |Fn|, elastic + damping
+    double normal_total_signed = 0;  ///< Fn (negative: attraction at the end of a damped contact)
+    double normal_stiffness = 0;  ///< kn at this overlap
+};
+
+/// The same contact with vectors, for code outside the hot loops (walls, analysis, tests).
 struct ContactGeometry {
     Vec3 normal;
     Vec3 relative_velocity;
     double overlap;
-    double effective_radius;  ///< R* = R1 R2 / (R1 + R2); R1 for a wall
-    double effective_mass;    ///< m* = m1 m2 / (m1 + m2); m1 for a wall
+    double effective_radius;
+    double effective_mass;
 };
 
-/// What a contact law returns: the force on i (j gets the opposite) and the normal parts that
-/// rolling resistance and the analysers need.
 struct ContactResult {
     Vec3 force;
-    double normal_elastic;  ///< kn * overlap, the elastic part of the normal force
-    double normal_total;    ///< elastic + damping, clamped at 0 (no attraction)
-    double normal_stiffness;  ///< kn at this overlap
+    double normal_elastic;
+    double normal_total;
+    double normal_stiffness;
 };
 
-/// A contact law: normal and tangential force of one contact, updating its tangential
-/// displacement history `shear` (kept in the tangent plane) over a step of length dt.
+/// A contact law: `compute` evaluates one contact from its scalars and advances its tangential
+/// history over a step dt; it must inline into a loop over contacts (no calls, no allocation).
 template <class L>
-concept ContactLaw = requires(const L& law, const ContactGeometry& g, const particles::PairCoefficients& c,
-                              Vec3& shear, double dt) {
-    { law.evaluate(g, c, shear, dt) } -> std::same_as<ContactResult>;
-    { law.normal_force(g, c) } -> std::same_as<ContactResult>;  // no history update (analysis)
+concept ContactLaw = requires(const L& law, ContactScalars& s, const particles::PairCoefficients& c, double dt) {
+    { law.compute(s, c, dt) } -> std::same_as<void>;
 };
+
+/// Evaluates a law on a vector-form contact, updating `shear`.
+template <ContactLaw L>
+GRAINFLOW_INLINE ContactResult evaluate(const L& law, const ContactGeometry& g, const particles::PairCoefficients& c,
+                                        Vec3& shear, double dt) {
+    ContactScalars s{g.normal.x(), g.normal.y(), g.normal.z(),
+                     g.relative_velocity.x(), g.relative_velocity.y(), g.relative_velocity.z(),
+                     g.overlap, g.effective_radius, g.effective_mass,
+                     shear.x(), shear.y(), shear.z()};
+    law.compute(s, c, dt);
+    shear = {s.sx, s.sy, s.sz};
+    return {{s.fx, s.fy, s.fz}, s.normal_elastic, s.normal_total, s.normal_stiffness};
+}
+
+/// The normal force of a contact without touching its history (dt = 0 leaves it unchanged).
+template <ContactLaw L>
+ContactResult normal_force(const L& law, const ContactGeometry& g, const particles::PairCoefficients& c) {
+    Vec3 shear = Vec3::Zero();
+    ContactResult r = evaluate(law, g, c, shear, 0.0);
+    r.force = (r.force.dot(g.normal)) * g.normal;
+    return r;
+}
 
 }  // namespace grainflow::dem

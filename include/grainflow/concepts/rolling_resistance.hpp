@@ -4,24 +4,27 @@
 
 namespace grainflow::dem {
 
-/// What rolling resistance sees of one contact.
-struct RollingGeometry {
-    Vec3 normal;                  ///< from j to i
-    Vec3 relative_angular_velocity;  ///< w_i - w_j (w_i for a wall)
-    double effective_radius;      ///< R*; R_i for a wall
-    double normal_elastic;        ///< kn dn
-    double normal_total;          ///< |Fn|
-    double normal_stiffness;      ///< kn
-    double rolling_friction;      ///< mu_r of the pair
+/// What rolling resistance sees of one contact, in plain scalars (vectorizable loops).
+struct RollingScalars {
+    double nx, ny, nz;         ///< contact normal, from j to i
+    double wx, wy, wz;         ///< w_i - w_j (w_i for a wall)
+    double effective_radius;   ///< R*; R_i for a wall
+    double normal_elastic;     ///< kn dn
+    double normal_total;       ///< |Fn|
+    double normal_stiffness;   ///< kn
+    double rolling_friction;   ///< mu_r of the pair
+    double hx = 0, hy = 0, hz = 0;  ///< the model's history vector, in and out (if it has one)
+    double tx = 0, ty = 0, tz = 0;  ///< torque on i (j gets the opposite)
 };
 
-/// Rolling resistance: a torque on i (j gets the opposite) from the relative rolling of the pair,
-/// with a per-contact history of its own type (an empty type when it has none). The history
-/// type's `flip()` is called when the pair's roles i/j swap after a re-sort.
+/// Rolling resistance: a torque on i from the relative rolling of the pair, with a per-contact
+/// history of its own type. The history type moves to and from the scalars (`load`, `store`),
+/// is negated by `flip()` when the pair's roles i/j swap after a re-sort, and zeroed by `reset()`.
 template <class R>
-concept RollingResistance = requires(const R& r, const RollingGeometry& g, typename R::history_type& h,
-                                     double dt) {
-    { r.torque(g, h, dt) } -> std::same_as<Vec3>;
+concept RollingResistance = requires(const R& r, RollingScalars& s, typename R::history_type& h, double dt) {
+    { r.compute(s, dt) } -> std::same_as<void>;
+    { h.load(s) };
+    { h.store(s) };
     { h.flip() };
     { h.reset() };
 };

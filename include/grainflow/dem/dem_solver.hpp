@@ -10,6 +10,8 @@
 #include <grainflow/particles/material.hpp>
 #include <grainflow/particles/particle_set.hpp>
 #include <chrono>
+#include <memory>
+#include <type_traits>
 #include <cmath>
 #include <vector>
 #ifdef _OPENMP
@@ -70,10 +72,10 @@ public:
         if (p_.empty()) throw error("the DEM needs at least one particle");
         for (std::size_t i = 0; i < p_.size(); ++i) {
             if (p_.species[i] >= species_.size())
-                detail::fail("particle {} has species {}, but the species table has {} species", p_.id[i],
+                grainflow::detail::fail("particle {} has species {}, but the species table has {} species", p_.id[i],
                              p_.species[i], species_.size());
             if (!column_.contains(p_.position[i], 0.0))
-                detail::fail("particle {} at ({}, {}, {}) lies outside the column ({}); move it inside", p_.id[i],
+                grainflow::detail::fail("particle {} at ({}, {}, {}) lies outside the column ({}); move it inside", p_.id[i],
                              p_.position[i].x(), p_.position[i].y(), p_.position[i].z(), column_.describe());
         }
         rayleigh_ = INFINITY;
@@ -179,7 +181,7 @@ public:
                 const std::uint32_t j = list_.partners[k];
                 ContactGeometry g;
                 if (!pair_geometry(i, j, g)) continue;
-                f(i, static_cast<std::size_t>(j), law_.normal_force(g, species_.pair(p_.species[i], p_.species[j])));
+                f(i, static_cast<std::size_t>(j), normal_force(law_, g, species_.pair(p_.species[i], p_.species[j])));
             }
         }
     }
@@ -209,8 +211,9 @@ public:
         bin_particles();
         list_.rebuild(p_.position, p_.radius, settings_.skin, grid_, cell_of_, cell_start_, members_, old_of_new,
                       threads_);
-        prepare_force_buffers();
         reference_position_.assign(p_.position.begin(), p_.position.end());
+        update_wall_mask();
+        prepare_force_buffers();
         recompute_forces();
     }
     void clear_history_for_test() {
@@ -284,11 +287,35 @@ private:
         list_.rebuild(p_.position, p_.radius, settings_.skin, grid_, cell_of_, cell_start_, members_, old_of_new,
                       threads_);
         reference_position_.assign(p_.position.begin(), p_.position.end());
+        update_wall_mask();
         prepare_force_buffers();
         ++rebuilds_;
         ++timings_.rebuilds;
         timings_.neighbor += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         (void)n;
+    }
+
+    /// Marks, per particle, the walls within its radius plus the skin: only those can touch it
+    /// before the next rebuild (no particle moves more than half the skin in between). A pair
+    /// that separates while marked has its history reset, so dropping a wall from the mask
+    /// never strands a history.
+    void update_wall_mask() {
+        const std::size_t n = p_.size(), nplanes = walls_.planes.size();
+        if (walls_.size() > 32) throw error("at most 32 walls are supported");
+        wall_mask_.assign(n, 0u);
+        for (std::size_t i = 0; i < n; ++i) {
+            const Vec3& x = p_.position[i];
+            const double reach = p_.radius[i] + settings_.skin;
+            std::uint32_t mask = 0;
+            for (std::size_t w = 0; w < nplanes; ++w)
+                if (walls_.planes[w].distance(x) < reach) mask |= 1u << w;
+            for (std::size_t c = 0; c < walls_.cylinders.size(); ++c) {
+                const auto& cyl = walls_.cylinders[c];
+                const double rho = std::hypot(x.x() - cyl.centre_x, x.y() - cyl.centre_y);
+                if (cyl.radius - rho < reach) mask |= 1u << (nplanes + c);
+            }
+            wall_mask_[i] = mask;
+        }
     }
 
     void bin_particles() {
@@ -334,12 +361,169 @@ private:
         }
     }
 
+    /// Touching pairs gathered for one batch of the force loop (one per thread, reused).
+    struct ContactBatch {
+        static constexpr std::size_t capacity = 512;
+        std::uint32_t i[capacity], j[capacity], k[capacity];
+        double dx[capacity], dy[capacity], dz[capacity], dist2[capacity];
+        double fx[capacity], fy[capacity], fz[capacity];
+        double tix[capacity], tiy[capacity], tiz[capacity];
+        double tjx[capacity], tjy[capacity], tjz[capacity];
+        double sx[capacity], sy[capacity], sz[capacity];  // tangential history, in and out
+        double hx[capacity], hy[capacity], hz[capacity];  // rolling history, in and out
+        std::size_t size = 0;
+    };
+
+    /// Evaluates the contacts of a batch: a loop over independent contacts on plain arrays, so
+    /// the compiler can vectorize it and the processor overlap the square roots of many contacts.
+    void evaluate_batch(ContactBatch& b) {
+        const double dt = settings_.time_step;
+        const double* x = p_.position.data()->data();
+        const double* v = p_.velocity.data()->data();
+        const double* w = p_.angular_velocity.data()->data();
+        const double* rad = p_.radius.data();
+        const double* mass = p_.mass.data();
+        const std::uint32_t* sp = p_.species.data();
+        const particles::PairCoefficients* pairs = &species_.pair(0, 0);
+        const std::size_t ns = species_.size();
+        (void)x;
+        const int count = static_cast<int>(b.size);
+#pragma omp simd
+        for (int c = 0; c < count; ++c) {
+            const std::uint32_t i = b.i[c], j = b.j[c];
+            const double dist = std::sqrt(b.dist2[c]);
+            const double inv = 1.0 / dist;
+            const double nx = b.dx[c] * inv, ny = b.dy[c] * inv, nz = b.dz[c] * inv;
+            const double ri = rad[i], rj = rad[j], rsum = ri + rj;
+            const double overlap = rsum - dist;
+            const double cri = ri - 0.5 * overlap, crj = rj - 0.5 * overlap;
+            const double wix = w[3 * i], wiy = w[3 * i + 1], wiz = w[3 * i + 2];
+            const double wjx = w[3 * j], wjy = w[3 * j + 1], wjz = w[3 * j + 2];
+            const double ax = cri * wix + crj * wjx, ay = cri * wiy + crj * wjy, az = cri * wiz + crj * wjz;
+            const double mi = mass[i], mj = mass[j];
+            const particles::PairCoefficients& coeff = pairs[sp[i] * ns + sp[j]];
+            ContactScalars cs{nx, ny, nz,
+                              v[3 * i] - v[3 * j] - (ay * nz - az * ny),
+                              v[3 * i + 1] - v[3 * j + 1] - (az * nx - ax * nz),
+                              v[3 * i + 2] - v[3 * j + 2] - (ax * ny - ay * nx),
+                              overlap, ri * rj / rsum, mi * mj / (mi + mj),
+                              b.sx[c], b.sy[c], b.sz[c]};
+            law_.compute(cs, coeff, dt);
+            b.sx[c] = cs.sx;
+            b.sy[c] = cs.sy;
+            b.sz[c] = cs.sz;
+            RollingScalars rs{nx, ny, nz, wix - wjx, wiy - wjy, wiz - wjz, cs.effective_radius,
+                              cs.normal_elastic, cs.normal_total, cs.normal_stiffness, coeff.rolling_friction,
+                              b.hx[c], b.hy[c], b.hz[c]};
+            rolling_.compute(rs, dt);
+            b.hx[c] = rs.hx;
+            b.hy[c] = rs.hy;
+            b.hz[c] = rs.hz;
+            // Torque of the contact force about each centre: -c n x F.
+            const double qx = ny * cs.fz - nz * cs.fy, qy = nz * cs.fx - nx * cs.fz, qz = nx * cs.fy - ny * cs.fx;
+            b.fx[c] = cs.fx;
+            b.fy[c] = cs.fy;
+            b.fz[c] = cs.fz;
+            b.tix[c] = rs.tx - cri * qx;
+            b.tiy[c] = rs.ty - cri * qy;
+            b.tiz[c] = rs.tz - cri * qz;
+            b.tjx[c] = -rs.tx - crj * qx;
+            b.tjy[c] = -rs.ty - crj * qy;
+            b.tjz[c] = -rs.tz - crj * qz;
+        }
+    }
+
+    /// Adds a batch's forces: to partners inside the thread's range directly, beyond it to the
+    /// thread's spill buffer.
+    void accumulate_batch(const ContactBatch& b, std::size_t end, Vec3* spill_f, Vec3* spill_t) {
+        History* hist = list_.history.data();
+        // Contacts come grouped by i: sum a group in registers, write it once.
+        std::uint32_t current = b.size ? b.i[0] : 0;
+        Vec3 fi = Vec3::Zero(), ti = Vec3::Zero();
+        for (std::size_t c = 0; c < b.size; ++c) {
+            const std::uint32_t i = b.i[c], j = b.j[c];
+            if (i != current) {
+                p_.force[current] += fi;
+                p_.torque[current] += ti;
+                fi.setZero();
+                ti.setZero();
+                current = i;
+            }
+            History& h = hist[b.k[c]];
+            h.shear = Vec3(b.sx[c], b.sy[c], b.sz[c]);
+            RollingScalars rs{};
+            rs.hx = b.hx[c];
+            rs.hy = b.hy[c];
+            rs.hz = b.hz[c];
+            h.rolling.store(rs);
+            const Vec3 f(b.fx[c], b.fy[c], b.fz[c]);
+            fi += f;
+            ti += Vec3(b.tix[c], b.tiy[c], b.tiz[c]);
+            const Vec3 tj(b.tjx[c], b.tjy[c], b.tjz[c]);
+            if (j < end) {
+                p_.force[j] -= f;
+                p_.torque[j] += tj;
+            } else {
+                spill_f[j - end] -= f;
+                spill_t[j - end] += tj;
+            }
+        }
+        if (b.size) {
+            p_.force[current] += fi;
+            p_.torque[current] += ti;
+        }
+    }
+
+    /// Particle–wall contacts of particle i: the same law with the wall's radius and mass infinite.
+    void wall_contacts(std::size_t i) {
+        const std::size_t nplanes = walls_.planes.size(), nwalls = walls_.size();
+        const Vec3 xi = p_.position[i];
+        const double ri = p_.radius[i];
+        History* wh = wall_history_.data() + i * nwalls;
+        const std::uint32_t mask = wall_mask_[i];
+        for (std::size_t w = 0; w < nwalls; ++w) {
+            if (!(mask & (1u << w))) continue;  // farther than the skin at the last rebuild
+            double gap;
+            Vec3 normal;
+            if (w < nplanes) {
+                const auto& plane = walls_.planes[w];
+                gap = plane.distance(xi);
+                normal = plane.normal;
+            } else {
+                const auto& cyl = walls_.cylinders[w - nplanes];
+                const double dx = xi.x() - cyl.centre_x, dy = xi.y() - cyl.centre_y;
+                const double rho2 = dx * dx + dy * dy;
+                const double clear = cyl.radius - ri;
+                if (clear > 0.0 && rho2 <= clear * clear) {  // no contact: skip the square root
+                    gap = ri;
+                } else {
+                    const double rho = std::sqrt(rho2);
+                    gap = cyl.radius - rho;
+                    normal = rho > 0.0 ? Vec3(-dx / rho, -dy / rho, 0.0) : Vec3(1.0, 0.0, 0.0);
+                }
+            }
+            if (gap >= ri) {
+                wh[w].reset();
+                continue;
+            }
+            const Vec3 wi = p_.angular_velocity[i];
+            ContactGeometry cg{normal, p_.velocity[i] - (gap * wi).cross(normal), ri - gap, ri, p_.mass[i]};
+            const auto& coeff = species_.wall(p_.species[i]);
+            const ContactResult res = evaluate(law_, cg, coeff, wh[w].shear, settings_.time_step);
+            RollingScalars rs{normal.x(), normal.y(), normal.z(), wi.x(), wi.y(), wi.z(), ri,
+                              res.normal_elastic, res.normal_total, res.normal_stiffness, coeff.rolling_friction};
+            wh[w].rolling.load(rs);
+            rolling_.compute(rs, settings_.time_step);
+            wh[w].rolling.store(rs);
+            p_.force[i] += res.force;
+            p_.torque[i] += Vec3(rs.tx, rs.ty, rs.tz) - gap * normal.cross(res.force);
+        }
+    }
+
     void compute_forces() {
         auto t0 = std::chrono::steady_clock::now();
-        const std::size_t n = p_.size();
-        const double dt = settings_.time_step;
         const Vec3 g = settings_.gravity;
-        const std::size_t nplanes = walls_.planes.size(), nwalls = walls_.size();
+        while (batches_.size() < static_cast<std::size_t>(threads_)) batches_.push_back(std::make_unique<ContactBatch>());
 #pragma omp parallel num_threads(threads_)
         {
 #ifdef _OPENMP
@@ -357,87 +541,57 @@ private:
                 p_.torque[i].setZero();
             }
 #pragma omp barrier
+            ContactBatch& b = *batches_[t];
+            std::size_t count = 0;  // a local, not b.size: no store-to-load chain between pairs
             for (std::size_t i = begin; i < end; ++i) {
+                const std::uint32_t first = list_.offsets[i], last = list_.offsets[i + 1];
+                if (count + (last - first) > ContactBatch::capacity) {
+                    b.size = count;
+                    evaluate_batch(b);
+                    accumulate_batch(b, end, spill_f, spill_t);
+                    count = 0;
+                }
                 const Vec3 xi = p_.position[i];
-                const Vec3 vi = p_.velocity[i];
-                const Vec3 wi = p_.angular_velocity[i];
-                const double ri = p_.radius[i], mi = p_.mass[i];
-                const std::uint32_t si = p_.species[i];
-                Vec3 fi = Vec3::Zero(), ti = Vec3::Zero();
-                for (std::uint32_t k = list_.offsets[i]; k < list_.offsets[i + 1]; ++k) {
+                const double ri = p_.radius[i];
+                for (std::uint32_t k = first; k < last; ++k) {
+                    // Branch-free: every candidate is written at the batch's end, and the end
+                    // moves on only for a touching pair (touching or not is a coin toss for the
+                    // branch predictor in a dense bed).
                     const std::uint32_t j = list_.partners[k];
-                    const Vec3 d = xi - p_.position[j];
-                    const double rj = p_.radius[j];
-                    const double rsum = ri + rj;
-                    const double dist2 = d.squaredNorm();
+                    const double* xj = p_.position[j].data();
+                    const double dx = xi.x() - xj[0], dy = xi.y() - xj[1], dz = xi.z() - xj[2];
+                    const double rsum = ri + p_.radius[j];
+                    const double dist2 = dx * dx + dy * dy + dz * dz;
+                    const bool touching = dist2 < rsum * rsum;
                     History& h = list_.history[k];
-                    if (dist2 >= rsum * rsum) {
-                        h.reset();
-                        continue;
-                    }
-                    const double dist = std::sqrt(dist2);
-                    ContactGeometry cg;
-                    cg.normal = d * (1.0 / dist);
-                    cg.overlap = rsum - dist;
-                    const double cri = ri - 0.5 * cg.overlap, crj = rj - 0.5 * cg.overlap;
-                    const Vec3 wj = p_.angular_velocity[j];
-                    cg.relative_velocity = vi - p_.velocity[j] - (cri * wi + crj * wj).cross(cg.normal);
-                    cg.effective_radius = ri * rj / rsum;
-                    const double mj = p_.mass[j];
-                    cg.effective_mass = mi * mj / (mi + mj);
-                    const auto& coeff = species_.pair(si, p_.species[j]);
-                    const ContactResult res = law_.evaluate(cg, coeff, h.shear, dt);
-                    const Vec3 nxf = cg.normal.cross(res.force);
-                    RollingGeometry rg{cg.normal, wi - wj, cg.effective_radius, res.normal_elastic,
-                                       res.normal_total, res.normal_stiffness, coeff.rolling_friction};
-                    const Vec3 tr = rolling_.torque(rg, h.rolling, dt);
-                    fi += res.force;
-                    ti += tr - cri * nxf;
-                    const Vec3 tj = -tr - crj * nxf;
-                    if (j < end) {
-                        p_.force[j] -= res.force;
-                        p_.torque[j] += tj;
-                    } else {
-                        spill_f[j - end] -= res.force;
-                        spill_t[j - end] += tj;
-                    }
+                    const double keep = touching ? 1.0 : 0.0;  // a separated pair forgets its history
+                    h.shear *= keep;
+                    if constexpr (!std::is_same_v<typename Rolling::history_type, rolling::NoHistory>)
+                        if (!touching) h.rolling.reset();
+                    const std::size_t c = count;
+                    b.i[c] = static_cast<std::uint32_t>(i);
+                    b.j[c] = j;
+                    b.k[c] = k;
+                    b.dx[c] = dx;
+                    b.dy[c] = dy;
+                    b.dz[c] = dz;
+                    b.dist2[c] = dist2;
+                    b.sx[c] = h.shear.x();
+                    b.sy[c] = h.shear.y();
+                    b.sz[c] = h.shear.z();
+                    RollingScalars rs{};
+                    h.rolling.load(rs);
+                    b.hx[c] = rs.hx;
+                    b.hy[c] = rs.hy;
+                    b.hz[c] = rs.hz;
+                    count += touching;
                 }
-                // Walls: the same law with the wall's radius and mass infinite.
-                History* wh = wall_history_.data() + i * nwalls;
-                for (std::size_t w = 0; w < nwalls; ++w) {
-                    double gap;
-                    Vec3 normal;
-                    if (w < nplanes) {
-                        const auto& plane = walls_.planes[w];
-                        gap = plane.distance(xi);
-                        normal = plane.normal;
-                    } else {
-                        const auto& cyl = walls_.cylinders[w - nplanes];
-                        const double dx = xi.x() - cyl.centre_x, dy = xi.y() - cyl.centre_y;
-                        const double rho = std::sqrt(dx * dx + dy * dy);
-                        gap = cyl.radius - rho;
-                        normal = rho > 0.0 ? Vec3(-dx / rho, -dy / rho, 0.0) : Vec3(1.0, 0.0, 0.0);
-                    }
-                    if (gap >= ri) {
-                        wh[w].reset();
-                        continue;
-                    }
-                    ContactGeometry cg;
-                    cg.normal = normal;
-                    cg.overlap = ri - gap;
-                    cg.relative_velocity = vi - (gap * wi).cross(normal);
-                    cg.effective_radius = ri;
-                    cg.effective_mass = mi;
-                    const auto& coeff = species_.wall(si);
-                    const ContactResult res = law_.evaluate(cg, coeff, wh[w].shear, dt);
-                    RollingGeometry rg{normal, wi, ri, res.normal_elastic, res.normal_total, res.normal_stiffness,
-                                       coeff.rolling_friction};
-                    fi += res.force;
-                    ti += rolling_.torque(rg, wh[w].rolling, dt) - gap * normal.cross(res.force);
-                }
-                p_.force[i] += fi;
-                p_.torque[i] += ti;
+                if (wall_mask_[i]) wall_contacts(i);
             }
+            b.size = count;
+            evaluate_batch(b);
+            accumulate_batch(b, end, spill_f, spill_t);
+            b.size = 0;
 #pragma omp barrier
 #pragma omp single
             for (int s = 0; s < threads_; ++s) {
@@ -449,7 +603,6 @@ private:
             }
         }
         timings_.contact += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        (void)n;
     }
 
     particles::ParticleSet p_;
@@ -473,6 +626,8 @@ private:
     std::vector<std::uint32_t> cell_of_, cell_start_, members_, fill_scratch_, order_scratch_;
     std::vector<std::size_t> range_begin_, spill_end_;
     std::vector<std::vector<Vec3>> spill_force_, spill_torque_;
+    std::vector<std::unique_ptr<ContactBatch>> batches_;
+    std::vector<std::uint32_t> wall_mask_;
 };
 
 }  // namespace grainflow::dem

@@ -30,7 +30,7 @@ inline double hertz_contact_time(double effective_youngs, double effective_radiu
 inline void check_time_step(double dt, double rayleigh_limit) {
     require_positive("DEM time step", dt);
     if (dt > rayleigh_limit)
-        detail::fail("DEM time step {} s is above the Rayleigh limit {} s of the smallest particle (ratio {:.3f}); "
+        grainflow::detail::fail("DEM time step {} s is above the Rayleigh limit {} s of the smallest particle (ratio {:.3f}); "
                      "use --dt at most {:.3g} s (0.1-0.2 of the limit is usual)",
                      dt, rayleigh_limit, dt / rayleigh_limit, rayleigh_limit);
 }

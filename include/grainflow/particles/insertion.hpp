@@ -35,13 +35,13 @@ inline double insert_lattice_layers(ParticleSet& p, const geometry::Column& colu
         for (double x = box.lo.x() + 0.5 * a; x < box.hi.x(); x += a)
             if (column.contains_xy(x, y, margin)) sites.emplace_back(x, y);
     if (sites.empty())
-        detail::fail("particles of diameter {} m do not fit in the cross-section of the column ({})", 2 * radius,
+        grainflow::detail::fail("particles of diameter {} m do not fit in the cross-section of the column ({})", 2 * radius,
                      column.describe());
     double z = z_start + 0.5 * a;
     std::size_t left = count;
     while (left > 0) {
         if (z + radius > column.height())
-            detail::fail("{} particles of diameter {} m do not fit in the column ({}) on an insertion lattice; "
+            grainflow::detail::fail("{} particles of diameter {} m do not fit in the column ({}) on an insertion lattice; "
                          "{} are left over: use a taller column or less mass",
                          count, 2 * radius, column.describe(), left);
         std::vector<std::size_t> idx(sites.size());

@@ -67,7 +67,7 @@ struct ParticleSet {
         require_positive("particle radius", r, "Radii are in metres, e.g. 1.5e-3 for a 3 mm bead");
         require_positive("particle density", density, "Densities are in kg/m^3, e.g. 2230 for glass");
         if (!x.allFinite() || !v.allFinite() || !w.allFinite())
-            detail::fail("particle {} has a non-finite position or velocity ({}, {}, {})", size(), x.x(), x.y(),
+            grainflow::detail::fail("particle {} has a non-finite position or velocity ({}, {}, {})", size(), x.x(), x.y(),
                          x.z());
         const double m = density * sphere_volume(r);
         const std::uint64_t next_id = id.empty() ? 0 : id.back() + 1;

@@ -6,6 +6,8 @@ namespace grainflow::dem::rolling {
 
 /// History of a rolling model that keeps none.
 struct NoHistory {
+    GRAINFLOW_INLINE void load(RollingScalars&) const {}
+    GRAINFLOW_INLINE void store(const RollingScalars&) {}
     void flip() {}
     void reset() {}
 };
@@ -13,7 +15,8 @@ struct NoHistory {
 /// No rolling resistance.
 struct None {
     using history_type = NoHistory;
-    GRAINFLOW_INLINE Vec3 torque(const RollingGeometry&, history_type&, double) const { return Vec3::Zero(); }
+    static constexpr bool active = false;
+    GRAINFLOW_INLINE void compute(RollingScalars& s, double) const { s.tx = s.ty = s.tz = 0.0; }
 };
 
 /// Constant directional torque, as LIGGGHTS `rolling_friction cdt`:
@@ -21,17 +24,29 @@ struct None {
 /// LIGGGHTS uses the elastic part kn dn of the normal force, not the damped total.
 struct ConstantTorque {
     using history_type = NoHistory;
-    GRAINFLOW_INLINE Vec3 torque(const RollingGeometry& g, history_type&, double) const {
-        const Vec3 wt = g.relative_angular_velocity - g.relative_angular_velocity.dot(g.normal) * g.normal;
-        const double wt_norm = wt.norm();
-        if (!(wt_norm > 0.0)) return Vec3::Zero();
-        return (-g.rolling_friction * g.effective_radius * g.normal_elastic / wt_norm) * wt;
+    static constexpr bool active = true;
+    GRAINFLOW_INLINE void compute(RollingScalars& s, double) const {
+        const double wn = s.wx * s.nx + s.wy * s.ny + s.wz * s.nz;
+        const double tx = s.wx - wn * s.nx, ty = s.wy - wn * s.ny, tz = s.wz - wn * s.nz;
+        const double norm2 = tx * tx + ty * ty + tz * tz;
+        // No rolling (w_t = 0) gives zero torque: the tiny term keeps 0 / 0 away without a branch,
+        // which keeps the contact loop vectorizable.
+        const double scale = -s.rolling_friction * s.effective_radius * s.normal_elastic / (std::sqrt(norm2) + 1e-300);
+        s.tx = scale * tx;
+        s.ty = scale * ty;
+        s.tz = scale * tz;
     }
 };
 
 /// Rolling-spring history of the EPSD model: the spring torque on i.
 struct SpringTorque {
     Vec3 torque = Vec3::Zero();
+    GRAINFLOW_INLINE void load(RollingScalars& s) const {
+        s.hx = torque.x();
+        s.hy = torque.y();
+        s.hz = torque.z();
+    }
+    GRAINFLOW_INLINE void store(const RollingScalars& s) { torque = {s.hx, s.hy, s.hz}; }
     void flip() { torque = -torque; }
     void reset() { torque.setZero(); }
 };
@@ -41,16 +56,26 @@ struct SpringTorque {
 /// rolling angle and is capped at mu_r R* |Fn|.
 struct ElasticPlasticSpringDashpot {
     using history_type = SpringTorque;
-    GRAINFLOW_INLINE Vec3 torque(const RollingGeometry& g, history_type& h, double dt) const {
-        const Vec3 wt = g.relative_angular_velocity - g.relative_angular_velocity.dot(g.normal) * g.normal;
-        const double kr =
-            2.25 * g.normal_stiffness * g.rolling_friction * g.rolling_friction * g.effective_radius * g.effective_radius;
-        h.torque -= h.torque.dot(g.normal) * g.normal;  // stay in the tangent plane as the normal turns
-        h.torque -= kr * dt * wt;
-        const double limit = g.rolling_friction * g.effective_radius * g.normal_total;
-        const double magnitude = h.torque.norm();
-        if (magnitude > limit) h.torque *= limit / magnitude;
-        return h.torque;
+    static constexpr bool active = true;
+    GRAINFLOW_INLINE void compute(RollingScalars& s, double dt) const {
+        const double wn = s.wx * s.nx + s.wy * s.ny + s.wz * s.nz;
+        const double tx = s.wx - wn * s.nx, ty = s.wy - wn * s.ny, tz = s.wz - wn * s.nz;
+        const double kr = 2.25 * s.normal_stiffness * s.rolling_friction * s.rolling_friction * s.effective_radius *
+                          s.effective_radius;
+        // Keep the spring in the tangent plane as the normal turns, then load it.
+        const double hn = s.hx * s.nx + s.hy * s.ny + s.hz * s.nz;
+        double hx = s.hx - hn * s.nx - kr * dt * tx;
+        double hy = s.hy - hn * s.ny - kr * dt * ty;
+        double hz = s.hz - hn * s.nz - kr * dt * tz;
+        const double limit = s.rolling_friction * s.effective_radius * s.normal_total;
+        const double m2 = hx * hx + hy * hy + hz * hz;
+        const double scale = m2 > limit * limit ? limit / std::sqrt(m2 > 0.0 ? m2 : 1.0) : 1.0;
+        hx *= scale;
+        hy *= scale;
+        hz *= scale;
+        s.hx = s.tx = hx;
+        s.hy = s.ty = hy;
+        s.hz = s.tz = hz;
     }
 };
 
