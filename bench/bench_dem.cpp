@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
         dem::DemSettings s;
         s.time_step = opt.real("dt");
         s.threads = static_cast<int>(opt.integer("threads"));
+        programs::set_threads(opt.integer("threads"));
         s.skin = opt.real("skin");
         dem::DemSolver<> dem(std::move(packing), species, column, s);
         const std::size_t n = dem.particles().size();

@@ -39,3 +39,17 @@
 #include <grainflow/analysis/profiles.hpp>
 #include <grainflow/analysis/bed_height.hpp>
 #include <grainflow/analysis/umf_tangent.hpp>
+#include <grainflow/concepts/linear_solver.hpp>
+#include <grainflow/concepts/fluid_solver.hpp>
+#include <grainflow/fluid/grid.hpp>
+#include <grainflow/fluid/fields.hpp>
+#include <grainflow/fluid/step_stats.hpp>
+#include <grainflow/fluid/linear_solver/stencil.hpp>
+#include <grainflow/fluid/linear_solver/multigrid.hpp>
+#include <grainflow/fluid/linear_solver/eigen_cg.hpp>
+#include <grainflow/fluid/vans_piso.hpp>
+// Void fraction and particle-to-grid mapping
+#include <grainflow/concepts/void_fraction.hpp>
+#include <grainflow/coupling/void_fraction/centre.hpp>
+#include <grainflow/coupling/void_fraction/divided.hpp>
+#include <grainflow/coupling/void_fraction/mapping.hpp>

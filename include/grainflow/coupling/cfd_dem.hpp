@@ -1,0 +1,290 @@
+#pragma once
+#include <grainflow/concepts/drag_closure.hpp>
+#include <grainflow/concepts/void_fraction.hpp>
+#include <grainflow/core/error.hpp>
+#include <grainflow/coupling/void_fraction/mapping.hpp>
+#include <grainflow/dem/dem_solver.hpp>
+#include <grainflow/fluid/vans_piso.hpp>
+#include <grainflow/media.hpp>
+#include <chrono>
+#include <cmath>
+#include <vector>
+
+namespace grainflow::coupling {
+
+/// The d af/dt of the fluid's continuity equation.
+enum class VoidFractionRate {
+    /// d af/dt = div((1 - af) U_s) from the mapped particle velocity U_s: the solid continuity
+    /// equation, smooth in time (default).
+    solid_continuity,
+    /// (af - af_old) / dt of the mapped void fraction. Divided and Centre move a particle's share
+    /// from cell to cell in steps (1/29 of a particle when a sub-volume point crosses a face), so
+    /// a bed at rest jitters af by a few percent per coupling step and this rate drives
+    /// pressure spikes of kPa: measured here, a settled 2,255-particle bed at Us = 0 in water gave
+    /// +-10 kPa and a fluid Courant number of 0.2 within 2 ms.
+    direct,
+    /// d af/dt = 0, the default of CFDEMcoupling (`useDDTvoidfraction off`), which the reference
+    /// study ran.
+    off,
+};
+
+/// How the phases are coupled. Defaults are the reference study's.
+struct CouplingSettings {
+    double superficial_velocity = 0.0;  ///< Us at the inlet (m/s)
+    int coupling_interval = 40;         ///< Nc: DEM steps per CFD step (dt_CFD = Nc dt_DEM)
+    VoidFractionRate void_fraction_rate = VoidFractionRate::solid_continuity;
+
+    void validate() const {
+        require_in_range("superficial velocity", superficial_velocity, 0.0, 100.0, false,
+                         "Give Us >= 0 in m/s (the inlet blows upwards)");
+        if (coupling_interval < 1 || coupling_interval > 100000)
+            grainflow::detail::fail("coupling interval = {} is out of range: it must lie in [1, 100000] DEM steps per "
+                                    "CFD step (the paper uses 40)",
+                                    coupling_interval);
+    }
+};
+
+/// Wall-clock seconds in each part of the coupled step.
+struct CouplingTimings {
+    double dem = 0.0, mapping = 0.0, fluid = 0.0, forces = 0.0;
+    double total() const { return dem + mapping + fluid + forces; }
+};
+
+/// The momentum the two phases exchanged in the last coupling step, for the balance checks.
+struct ExchangeBalance {
+    Vec3 drag_on_particles = Vec3::Zero();   ///< sum_i beta_i (u(x_i) - v_i) (N)
+    Vec3 drag_on_fluid = Vec3::Zero();       ///< -sum_c V_c (K_c u_c - S_c) with the cell velocities (N)
+    double beta_particles = 0.0;             ///< sum_i beta_i (kg/s)
+    double beta_cells = 0.0;                 ///< sum_c K_c V_c (kg/s)
+    Vec3 source_particles = Vec3::Zero();    ///< sum_i beta_i v_i (N)
+    Vec3 source_cells = Vec3::Zero();        ///< sum_c S_c V_c (N)
+};
+
+/// The CFD–DEM model of the reference study ("model A", drag-only exchange), composed of a fluid
+/// solver, a contact law, rolling resistance, a drag closure and a void-fraction scheme, chosen
+/// at compile time:
+///
+///     using Model = coupling::CfdDem<fluid::VansPiso<>, dem::HertzMindlin, dem::rolling::ConstantTorque,
+///                                    coupling::drag::DiFelice, coupling::void_fraction::Divided>;
+///
+/// One coupling step (`step()`), as the paper's algorithm:
+///  1. map the particles onto the grid: af per cell (bounded below by alpha_min);
+///  2. drag coefficients beta_i from the closure at the particle's af (the mapping's own weights)
+///     and slip to the current fluid velocity (trilinear), mapped with the same weights into
+///     K = sum beta_i / V and the explicit source S = sum beta_i v_i / V;
+///  3. one PISO step of dt_CFD = Nc dt_DEM with -K (u - v_p) semi-implicit;
+///  4. fluid forces on every particle from the new fluid fields: drag beta_i (u(x_i) - v_i),
+///     pressure gradient -V_i grad p(x_i), buoyancy -rho_f V_i g (p excludes the hydrostatic part);
+///  5. Nc DEM steps with those forces held.
+template <class FluidSolver, dem::ContactLaw Law, dem::RollingResistance Rolling, DragClosure Drag,
+          VoidFractionScheme Scheme>
+class CfdDem {
+public:
+    using Dem = dem::DemSolver<Law, Rolling>;
+    using Mapping = void_fraction::ParticleMapping<Scheme>;
+
+    /// The fluid solver is built in place from the grid, the PISO controls and the medium (its
+    /// density and viscosity are the medium's), so that nothing points into a moved-from solver.
+    CfdDem(Dem dem, fluid::Grid grid, media::Fluid medium, CouplingSettings settings, fluid::PisoSettings piso = {},
+           Drag drag = {}, Scheme scheme = {}, void_fraction::MappingSettings mapping = {})
+        : dem_(std::move(dem)),
+          fluid_(std::move(grid), fluid::FluidProperties{medium.density, medium.viscosity}, piso),
+          medium_(medium), settings_(settings), drag_(drag), mapping_(fluid_.grid(), scheme, mapping) {
+        medium_.validate();
+        settings_.validate();
+        fluid_.set_inlet_velocity(settings_.superficial_velocity);
+        const auto& p = dem_.particles();
+        for (std::size_t i = 0; i < p.size(); ++i)
+            if (!fluid_.grid().in_box(p.position[i]))
+                grainflow::detail::fail("particle {} at ({}, {}, {}) is outside the fluid grid", p.id[i],
+                                        p.position[i].x(), p.position[i].y(), p.position[i].z());
+        // The first mapping is the baseline of d af/dt: the fluid starts at rest with the bed as it is.
+        mapping_.map_volume(p);
+        mapping_.write_void_fraction(fluid_.fields());
+        fluid_.mark_void_fraction_baseline();
+        beta_.assign(p.size(), 0.0);
+        af_at_particle_.assign(p.size(), 1.0);
+    }
+
+    Dem& dem() { return dem_; }
+    const Dem& dem() const { return dem_; }
+    FluidSolver& fluid() { return fluid_; }
+    const FluidSolver& fluid() const { return fluid_; }
+    const Mapping& mapping() const { return mapping_; }
+    const media::Fluid& medium() const { return medium_; }
+    const CouplingSettings& settings() const { return settings_; }
+    const Drag& drag() const { return drag_; }
+    const particles::ParticleSet& particles() const { return dem_.particles(); }
+    double time() const { return dem_.time(); }
+    double cfd_time_step() const { return settings_.coupling_interval * dem_.time_step(); }
+    std::uint64_t coupling_steps() const { return coupling_steps_; }
+    const CouplingTimings& timings() const { return timings_; }
+    const ExchangeBalance& exchange() const { return balance_; }
+    /// Drag coefficient beta_i of each particle at the last coupling (particle order of that time).
+    const std::vector<double>& drag_coefficients() const { return beta_; }
+
+    /// Changes Us (a sweep may step it up in one run).
+    void set_superficial_velocity(double us) {
+        settings_.superficial_velocity = us;
+        settings_.validate();
+        fluid_.set_inlet_velocity(us);
+    }
+
+    /// One coupling step: mapping, one CFD step, fluid forces, Nc DEM steps.
+    void step() {
+        using clock = std::chrono::steady_clock;
+        auto t0 = clock::now();
+        auto& p = dem_.particles();
+        const std::size_t n = p.size();
+        map_particles();
+        auto t1 = clock::now();
+        fluid_.step(cfd_time_step());
+        auto t2 = clock::now();
+        apply_fluid_forces();
+        auto t3 = clock::now();
+        dem_.run(static_cast<std::uint64_t>(settings_.coupling_interval));
+        auto t4 = clock::now();
+        timings_.mapping += std::chrono::duration<double>(t1 - t0).count();
+        timings_.fluid += std::chrono::duration<double>(t2 - t1).count();
+        timings_.forces += std::chrono::duration<double>(t3 - t2).count();
+        timings_.dem += std::chrono::duration<double>(t4 - t3).count();
+        ++coupling_steps_;
+        (void)n;
+    }
+
+private:
+    /// Steps 1 and 2: void fraction, drag coefficients, exchange fields.
+    void map_particles() {
+        auto& p = dem_.particles();
+        const std::size_t n = p.size();
+        mapping_.map_volume(p);
+        mapping_.write_void_fraction(fluid_.fields());
+        set_void_fraction_rate();
+        beta_.resize(n);
+        af_at_particle_.resize(n);
+        mapping_.template sample_at_particles<double>(mapping_.void_fraction(), af_at_particle_);
+        const double alpha_min = mapping_.settings().alpha_min;
+#pragma omp parallel for schedule(static) num_threads(dem_.threads())
+        for (std::size_t i = 0; i < n; ++i) {
+            const double af = std::clamp(af_at_particle_[i], alpha_min, 1.0);
+            const Vec3 slip = fluid_.velocity_at(p.position[i]) - p.velocity[i];
+            beta_[i] = drag_.beta(medium_, 2.0 * p.radius[i], af, slip.norm());
+        }
+        mapping_.map_exchange(p, beta_);
+        mapping_.write_exchange(fluid_.fields());
+    }
+
+    /// The fluid solver takes d af/dt as (af - af_old) / dt: set af_old for the chosen rate.
+    void set_void_fraction_rate() {
+        auto& f = fluid_.fields();
+        const double dt = cfd_time_step();
+        switch (settings_.void_fraction_rate) {
+            case VoidFractionRate::direct:
+                break;  // af_old is the previous step's af, as the solver left it
+            case VoidFractionRate::off:
+                f.void_fraction_old = f.void_fraction;
+                break;
+            case VoidFractionRate::solid_continuity: {
+                solid_continuity_rate(rate_);
+                for (std::size_t c = 0; c < rate_.size(); ++c) f.void_fraction_old[c] = f.void_fraction[c] - dt * rate_[c];
+                break;
+            }
+        }
+    }
+
+    /// d af/dt = div((1 - af) U_s) per open cell (1/s): the outward solid flux through each
+    /// open face, with face values the mean of the two cells, over the cell's open volume. Walls,
+    /// inlet and outlet pass no solid, so the rates sum to zero over the column.
+    void solid_continuity_rate(std::vector<double>& rate) const {
+        const auto& grid = fluid_.grid();
+        const auto af = mapping_.void_fraction();
+        const auto us = mapping_.particle_velocity();
+        const int nx = grid.nx(), ny = grid.ny(), nz = grid.nz();
+        rate.assign(static_cast<std::size_t>(grid.size()), 0.0);
+        const double area[3] = {grid.face_area(0), grid.face_area(1), grid.face_area(2)};
+        for (int k = 0; k < nz; ++k)
+            for (int j = 0; j < ny; ++j)
+                for (int i = 0; i < nx; ++i) {
+                    const Index c = grid.index(i, j, k);
+                    if (!grid.is_open(c)) continue;
+                    const auto sc = static_cast<std::size_t>(c);
+                    const int next[3][3] = {{i + 1, j, k}, {i, j + 1, k}, {i, j, k + 1}};
+                    for (int a = 0; a < 3; ++a) {
+                        const int ni = next[a][0], nj = next[a][1], nk = next[a][2];
+                        if (ni >= nx || nj >= ny || nk >= nz) continue;
+                        const Index n = grid.index(ni, nj, nk);
+                        if (!grid.is_open(n)) continue;
+                        const double open = a == 2 ? std::min(grid.open_fraction(i, j), grid.open_fraction(ni, nj))
+                                                   : grid.face_fraction(a, a == 0 ? i + 1 : i, a == 1 ? j + 1 : j);
+                        if (open <= 0.0) continue;
+                        const auto sn = static_cast<std::size_t>(n);
+                        const double flux = 0.5 * ((1.0 - af[sc]) * us[sc][a] + (1.0 - af[sn]) * us[sn][a]) * open * area[a];
+                        rate[sc] += flux;
+                        rate[sn] -= flux;
+                    }
+                }
+        for (Index c = 0; c < grid.size(); ++c)
+            if (grid.is_open(c)) rate[static_cast<std::size_t>(c)] /= grid.open_volume(c);
+    }
+
+    /// Step 4: forces on the particles from the new fluid fields, held for the next Nc DEM steps.
+    void apply_fluid_forces() {
+        auto& p = dem_.particles();
+        const std::size_t n = p.size();
+        const Vec3 g = dem_.settings().gravity;
+        const double rho_f = medium_.density;
+        double bx = 0, by = 0, bz = 0, sb = 0, svx = 0, svy = 0, svz = 0;
+#pragma omp parallel for schedule(static) num_threads(dem_.threads()) reduction(+ : bx, by, bz, sb, svx, svy, svz)
+        for (std::size_t i = 0; i < n; ++i) {
+            const double volume = sphere_volume(p.radius[i]);
+            const Vec3 drag = beta_[i] * (fluid_.velocity_at(p.position[i]) - p.velocity[i]);
+            p.drag_force[i] = drag;
+            const Vec3 total = drag - volume * fluid_.pressure_gradient_at(p.position[i]) - rho_f * volume * g;
+            // The DEM's current force holds the old fluid force; swap it for the new one so the
+            // next half-kick of velocity Verlet already sees it.
+            p.force[i] += total - p.fluid_force[i];
+            p.fluid_force[i] = total;
+            bx += drag.x();
+            by += drag.y();
+            bz += drag.z();
+            sb += beta_[i];
+            svx += beta_[i] * p.velocity[i].x();
+            svy += beta_[i] * p.velocity[i].y();
+            svz += beta_[i] * p.velocity[i].z();
+        }
+        balance_.drag_on_particles = {bx, by, bz};
+        balance_.beta_particles = sb;
+        balance_.source_particles = {svx, svy, svz};
+        // What the fluid felt, with its cell-centred velocities: -sum_c V_c (K_c u_c - S_c).
+        const auto& grid = fluid_.grid();
+        const auto& f = fluid_.fields();
+        fluid_.cell_velocities(cell_velocity_);
+        Vec3 on_fluid = Vec3::Zero(), sc = Vec3::Zero();
+        double kc = 0.0;
+        for (Index c = 0; c < grid.size(); ++c) {
+            const double v = grid.open_volume(c);
+            if (v <= 0.0) continue;
+            const auto sc_ = static_cast<std::size_t>(c);
+            on_fluid -= v * (f.exchange_coefficient[sc_] * cell_velocity_[sc_] - f.exchange_source[sc_]);
+            kc += v * f.exchange_coefficient[sc_];
+            sc += v * f.exchange_source[sc_];
+        }
+        balance_.drag_on_fluid = on_fluid;
+        balance_.beta_cells = kc;
+        balance_.source_cells = sc;
+    }
+
+    Dem dem_;
+    FluidSolver fluid_;
+    media::Fluid medium_;
+    CouplingSettings settings_;
+    Drag drag_;
+    Mapping mapping_;
+    std::vector<double> beta_, af_at_particle_, rate_;
+    std::vector<Vec3> cell_velocity_;
+    std::uint64_t coupling_steps_ = 0;
+    CouplingTimings timings_;
+    ExchangeBalance balance_;
+};
+
+}  // namespace grainflow::coupling
