@@ -64,6 +64,8 @@ template <ContactLaw Law = HertzMindlin, RollingResistance Rolling = rolling::Co
 class DemSolver {
 public:
     using History = PairHistory<Rolling>;
+    static constexpr bool rolling_has_history =
+        !std::is_same_v<typename Rolling::history_type, rolling::NoHistory>;
 
     DemSolver(particles::ParticleSet particles, particles::SpeciesTable species, geometry::Column column,
               DemSettings settings = {}, Law law = {}, Rolling rolling = {})
@@ -363,9 +365,9 @@ private:
 
     /// Touching pairs gathered for one batch of the force loop (one per thread, reused).
     struct ContactBatch {
-        static constexpr std::size_t capacity = 512;
-        std::uint32_t i[capacity], j[capacity], k[capacity];
-        double dx[capacity], dy[capacity], dz[capacity], dist2[capacity];
+        static constexpr std::size_t capacity = 128;
+        std::uint32_t i[capacity], j[capacity], k[capacity];  // k: the pair's list entry (history)
+        double dx[capacity], dy[capacity], dz[capacity];
         double fx[capacity], fy[capacity], fz[capacity];
         double tix[capacity], tiy[capacity], tiz[capacity];
         double tjx[capacity], tjy[capacity], tjz[capacity];
@@ -391,7 +393,7 @@ private:
 #pragma omp simd
         for (int c = 0; c < count; ++c) {
             const std::uint32_t i = b.i[c], j = b.j[c];
-            const double dist = std::sqrt(b.dist2[c]);
+            const double dist = std::sqrt(b.dx[c] * b.dx[c] + b.dy[c] * b.dy[c] + b.dz[c] * b.dz[c]);
             const double inv = 1.0 / dist;
             const double nx = b.dx[c] * inv, ny = b.dy[c] * inv, nz = b.dz[c] * inv;
             const double ri = rad[i], rj = rad[j], rsum = ri + rj;
@@ -413,12 +415,18 @@ private:
             b.sy[c] = cs.sy;
             b.sz[c] = cs.sz;
             RollingScalars rs{nx, ny, nz, wix - wjx, wiy - wjy, wiz - wjz, cs.effective_radius,
-                              cs.normal_elastic, cs.normal_total, cs.normal_stiffness, coeff.rolling_friction,
-                              b.hx[c], b.hy[c], b.hz[c]};
+                              cs.normal_elastic, cs.normal_total, cs.normal_stiffness, coeff.rolling_friction};
+            if constexpr (rolling_has_history) {
+                rs.hx = b.hx[c];
+                rs.hy = b.hy[c];
+                rs.hz = b.hz[c];
+            }
             rolling_.compute(rs, dt);
-            b.hx[c] = rs.hx;
-            b.hy[c] = rs.hy;
-            b.hz[c] = rs.hz;
+            if constexpr (rolling_has_history) {
+                b.hx[c] = rs.hx;
+                b.hy[c] = rs.hy;
+                b.hz[c] = rs.hz;
+            }
             // Torque of the contact force about each centre: -c n x F.
             const double qx = ny * cs.fz - nz * cs.fy, qy = nz * cs.fx - nx * cs.fz, qz = nx * cs.fy - ny * cs.fx;
             b.fx[c] = cs.fx;
@@ -451,11 +459,13 @@ private:
             }
             History& h = hist[b.k[c]];
             h.shear = Vec3(b.sx[c], b.sy[c], b.sz[c]);
-            RollingScalars rs{};
-            rs.hx = b.hx[c];
-            rs.hy = b.hy[c];
-            rs.hz = b.hz[c];
-            h.rolling.store(rs);
+            if constexpr (rolling_has_history) {
+                RollingScalars rs{};
+                rs.hx = b.hx[c];
+                rs.hy = b.hy[c];
+                rs.hz = b.hz[c];
+                h.rolling.store(rs);
+            }
             const Vec3 f(b.fx[c], b.fy[c], b.fz[c]);
             fi += f;
             ti += Vec3(b.tix[c], b.tiy[c], b.tiz[c]);
@@ -566,7 +576,7 @@ private:
                     History& h = list_.history[k];
                     const double keep = touching ? 1.0 : 0.0;  // a separated pair forgets its history
                     h.shear *= keep;
-                    if constexpr (!std::is_same_v<typename Rolling::history_type, rolling::NoHistory>)
+                    if constexpr (rolling_has_history)
                         if (!touching) h.rolling.reset();
                     const std::size_t c = count;
                     b.i[c] = static_cast<std::uint32_t>(i);
@@ -575,15 +585,16 @@ private:
                     b.dx[c] = dx;
                     b.dy[c] = dy;
                     b.dz[c] = dz;
-                    b.dist2[c] = dist2;
                     b.sx[c] = h.shear.x();
                     b.sy[c] = h.shear.y();
                     b.sz[c] = h.shear.z();
-                    RollingScalars rs{};
-                    h.rolling.load(rs);
-                    b.hx[c] = rs.hx;
-                    b.hy[c] = rs.hy;
-                    b.hz[c] = rs.hz;
+                    if constexpr (rolling_has_history) {
+                        RollingScalars rs{};
+                        h.rolling.load(rs);
+                        b.hx[c] = rs.hx;
+                        b.hy[c] = rs.hy;
+                        b.hz[c] = rs.hz;
+                    }
                     count += touching;
                 }
                 if (wall_mask_[i]) wall_contacts(i);
