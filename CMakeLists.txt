@@ -60,8 +60,9 @@ if(GRAINFLOW_NATIVE)
   target_compile_options(grainflow_dev_flags INTERFACE -march=native)
 endif()
 if(GRAINFLOW_SANITIZE)
+  # -O1 keeps the physics tests' run time within the CI budget; the checks are the same.
   target_compile_options(grainflow_dev_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
-    -fno-sanitize-recover=undefined)
+    -fno-sanitize-recover=undefined -O1)
   target_link_options(grainflow_dev_flags INTERFACE -fsanitize=address,undefined)
 endif()
 

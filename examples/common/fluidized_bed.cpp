@@ -3,6 +3,14 @@
 #include "fluidized_bed.hpp"
 #include "bed_options.hpp"
 #include <grainflow/analysis/bed_height.hpp>
+#include <grainflow/analysis/coordination.hpp>
+#include <grainflow/analysis/fluid_fluctuation.hpp>
+#include <grainflow/analysis/force_pdf.hpp>
+#include <grainflow/analysis/lacey.hpp>
+#include <grainflow/analysis/mid_plane.hpp>
+#include <grainflow/analysis/msd.hpp>
+#include <grainflow/analysis/pressure_drop.hpp>
+#include <grainflow/analysis/profiles.hpp>
 #include <grainflow/correlations/dimensionless_groups.hpp>
 #include <grainflow/correlations/fluidization.hpp>
 #include <grainflow/correlations/sauter.hpp>
@@ -20,9 +28,25 @@
 #include <cmath>
 #include <filesystem>
 #include <fmt/core.h>
+#include <algorithm>
+#include <memory>
+#include <numeric>
+#include <optional>
 
 namespace grainflow::programs {
 namespace {
+
+/// What the analysers measure and how often (the --analyse options).
+struct AnalysisSpec {
+    bool enabled = true;
+    double every = 0.01;  ///< simulated seconds between analyser samples (and timeseries rows)
+    std::vector<double> lacey_cells{0.005, 0.0075, 0.01};
+    std::size_t lacey_min_particles = 3;
+    std::vector<std::uint64_t> trajectory_ids;  ///< empty: two per species, chosen from the bed
+    std::vector<double> mid_plane_times;        ///< empty: the start of the averaging window and the end
+    std::size_t pdf_bins = 50;
+    double bed_threshold = 0.05;
+};
 
 struct RunSpec {
     geometry::Column column = geometry::Column::cylinder(0.05, 0.2);
@@ -34,36 +58,96 @@ struct RunSpec {
     int coupling_interval = 40, threads = 0;
     std::filesystem::path out;
     std::string program;
-};
-
-/// Statistics of a scalar over the averaging window.
-struct RunningMean {
-    double n = 0, mean = 0, m2 = 0;
-    void add(double x) {
-        n += 1;
-        const double d = x - mean;
-        mean += d / n;
-        m2 += d * (x - mean);
-    }
-    double std() const { return n > 1 ? std::sqrt(m2 / (n - 1)) : 0.0; }
+    double d_small = 3e-3, d_large = 4e-3;
+    AnalysisSpec analysis;
 };
 
 /// Bed height from the cross-section-averaged solids-fraction profile (slabs of half a small
-/// diameter), threshold solids fraction 0.05 (analysis/bed_height.hpp explains the rule).
-double bed_height_of(const particles::ParticleSet& p, const geometry::Column& column, std::vector<double>& profile,
-                     std::vector<double>& z) {
+/// diameter), threshold solids fraction --bed-threshold (default 0.05; analysis/bed_height.hpp explains the rule).
+double bed_height_of(const particles::ParticleSet& p, const geometry::Column& column, double threshold,
+                     std::vector<double>& profile, std::vector<double>& z) {
     const double dz = 0.5 * 2.0 * p.min_radius();
     const auto bins = static_cast<std::size_t>(std::ceil(column.height() / dz));
     analysis::solids_fraction_profile(p, column.cross_section_area(), 0.0, column.height(), bins, profile);
     z.resize(bins);
     for (std::size_t k = 0; k < bins; ++k) z[k] = (k + 0.5) * column.height() / static_cast<double>(bins);
-    return analysis::BedHeight::evaluate(z, profile, {});
+    return analysis::BedHeight::evaluate(z, profile, {.threshold = threshold});
 }
+
+/// Text of a cell size for file and key names: 0.0075 -> "7p5mm".
+std::string cell_tag(double cell) {
+    std::string t = fmt::format("{:g}", cell * 1e3);
+    std::replace(t.begin(), t.end(), '.', 'p');
+    return t + "mm";
+}
+
+/// Every analyser of a run, sampled together every `AnalysisSpec::every` seconds.
+struct RunAnalysers {
+    std::vector<analysis::LaceyMixingIndex> lacey;
+    std::size_t lacey_headline = 0;  ///< the cell size reported as `lacey_mean` (7.5 mm if given)
+    analysis::MeanSquareDisplacement msd;
+    std::optional<analysis::Trajectories> trajectories;
+    analysis::CoordinationNumber coordination;
+    std::optional<analysis::RadialProfile> radial;
+    std::optional<analysis::AxialProfile> axial;
+    std::optional<analysis::ContactForcePdf> contact_pdf;
+    std::optional<analysis::DragForcePdf> drag_pdf;
+    std::optional<analysis::FluidVelocityFluctuation> fluctuation;
+    std::optional<analysis::MidPlane> mid_plane;
+    std::vector<double> coordination_times;
+    double wall_seconds = 0.0;
+
+    void write(const std::filesystem::path& dir) const {
+        for (const auto& l : lacey) l.write_csv(dir / fmt::format("lacey_{}.csv", cell_tag(l.params().cell)));
+        msd.write_csv(dir / "msd.csv");
+        if (trajectories) trajectories->write_csv(dir / "trajectories.csv");
+        coordination.write_csv(dir / "coordination_number.csv");
+        radial->write_csv(dir / "radial_profile.csv");
+        axial->write_csv(dir / "axial_profile.csv");
+        contact_pdf->write_csv(dir / "contact_force_pdf.csv");  // header only while every force is 0
+        drag_pdf->write_csv(dir / "drag_force_pdf.csv");
+        fluctuation->write_csv(dir / "fluid_velocity_fluctuation.csv");
+        mid_plane->write_csv(dir / "mid_plane.csv");
+    }
+};
+
+/// Two ids per species: the particles at the first and third quartile of the species' heights.
+std::vector<std::uint64_t> default_trajectory_ids(const particles::ParticleSet& p) {
+    std::uint32_t ns = 0;
+    for (auto s : p.species) ns = std::max(ns, s + 1);
+    std::vector<std::uint64_t> ids;
+    for (std::uint32_t s = 0; s < ns; ++s) {
+        std::vector<std::size_t> idx;
+        for (std::size_t i = 0; i < p.size(); ++i)
+            if (p.species[i] == s) idx.push_back(i);
+        if (idx.empty()) continue;
+        std::sort(idx.begin(), idx.end(), [&](auto a, auto b) { return p.position[a].z() < p.position[b].z(); });
+        ids.push_back(p.id[idx[idx.size() / 4]]);
+        if (idx.size() > 1) ids.push_back(p.id[idx[(3 * idx.size()) / 4]]);
+    }
+    return ids;
+}
+
+/// Mean of finite values; NaN when none.
+double finite_mean(const std::vector<double>& v) {
+    double s = 0.0;
+    std::size_t n = 0;
+    for (double x : v)
+        if (std::isfinite(x)) {
+            s += x;
+            ++n;
+        }
+    return n ? s / static_cast<double>(n) : std::numeric_limits<double>::quiet_NaN();
+}
+
+/// summary.set for a value that may be undefined (NaN): written as -1 with a note in the docs.
+void set_or_undefined(io::SummaryJson& summary, std::string_view key, double v) { summary.set(key, std::isfinite(v) ? v : -1.0); }
 
 template <class Drag, class Scheme>
 int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme scheme) {
     using Model = coupling::CfdDem<fluid::VansPiso<>, dem::HertzMindlin, dem::rolling::ConstantTorque, Drag, Scheme>;
-    const auto wall_start = std::chrono::steady_clock::now();
+    using clock = std::chrono::steady_clock;
+    const auto wall_start = clock::now();
     std::uint32_t nspecies = 1;
     for (auto s : bed.species) nspecies = std::max(nspecies, s + 1);
     particles::SpeciesTable species(std::vector<particles::Material>(nspecies, spec.material), spec.material);
@@ -72,6 +156,13 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     ds.threads = spec.threads;
     const std::size_t n0 = bed.size();
     const double mass0 = bed.total_mass();
+    // The small and the large species: those of the smallest and the largest particle.
+    std::uint32_t small_species = 0, large_species = 0;
+    if (!bed.empty()) {
+        const auto [lo, hi] = std::minmax_element(bed.radius.begin(), bed.radius.end());
+        small_species = bed.species[static_cast<std::size_t>(lo - bed.radius.begin())];
+        large_species = bed.species[static_cast<std::size_t>(hi - bed.radius.begin())];
+    }
     dem::DemSolver<> dem(std::move(bed), species, spec.column, ds);
     Model model(std::move(dem), fluid::Grid(spec.column, spec.cells), spec.medium, {spec.us, spec.coupling_interval},
                 {}, drag, scheme);
@@ -86,38 +177,110 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     fmt::print("  Us {:.4g} m/s = {:.3g} Umf (Wen-Yu, small diameter: {:.4g} m/s); bed weight {:.1f} Pa\n", spec.us,
                spec.us / spec.umf, spec.umf, weight);
 
+    const double average_from = spec.average_from >= 0 ? spec.average_from : 0.5 * spec.end_time;
+    const auto& as = spec.analysis;
+    const fluid::Grid& grid = model.fluid().grid();
+
+    // The analysers (all on unless --no-analyse).
+    RunAnalysers an;
+    if (as.enabled) {
+        for (double c : as.lacey_cells) {
+            an.lacey.emplace_back(spec.column, analysis::LaceyMixingIndex::Params{c, as.lacey_min_particles, large_species});
+            if (std::abs(c - 0.0075) < 1e-9) an.lacey_headline = an.lacey.size() - 1;
+        }
+        an.trajectories.emplace(as.trajectory_ids.empty() ? default_trajectory_ids(p) : as.trajectory_ids);
+        const double r_max = spec.column.is_cylinder() ? spec.column.radius()
+                                                       : 0.5 * std::min(spec.column.width_x(), spec.column.width_y());
+        an.radial.emplace(analysis::RadialProfile::Params{.r_max = r_max, .bins = 10, .t_start = average_from});
+        const auto zbins = static_cast<std::size_t>(std::clamp(std::lround(spec.column.height() / (2.0 * spec.d_large)), 10L, 200L));
+        an.axial.emplace(analysis::AxialProfile::Params{.z_min = 0.0, .z_max = spec.column.height(), .bins = zbins,
+                                                        .t_start = average_from});
+        const Vec3 g = model.dem().settings().gravity;
+        an.contact_pdf.emplace(analysis::ContactForcePdf::Params{.bins = as.pdf_bins, .t_start = average_from, .gravity = g});
+        an.drag_pdf.emplace(analysis::DragForcePdf::Params{.bins = as.pdf_bins, .t_start = average_from, .gravity = g});
+        an.fluctuation.emplace(grid, analysis::FluidVelocityFluctuation::Params{.t_start = average_from, .interval = as.every});
+        std::vector<double> mid_times = as.mid_plane_times;
+        if (mid_times.empty()) mid_times = {average_from, spec.end_time};
+        an.mid_plane.emplace(grid, analysis::MidPlane::Params{mid_times, {}});
+    }
+    // Sample every analyser at `t` (one coupling step has just ended, or t = 0).
+    auto analyse = [&](double t) {
+        const auto t0 = clock::now();
+        for (auto& l : an.lacey) l.sample(t, p);
+        an.msd.sample(t, p);
+        an.trajectories->sample(t, p);
+        model.dem().update_coordination_numbers();
+        an.coordination.sample(t, p);
+        an.coordination_times.push_back(t);
+        an.radial->sample(t, p);
+        an.axial->sample(t, p);
+        an.contact_pdf->sample(t, p);
+        an.drag_pdf->sample(t, p);
+        an.fluctuation->sample(t, model.fluid());
+        an.mid_plane->sample(t, model.fluid(), p);
+        an.wall_seconds += std::chrono::duration<double>(clock::now() - t0).count();
+    };
+
     std::filesystem::create_directories(spec.out);
-    io::CsvSeries timeseries(spec.out / "timeseries.csv",
-                             {"time", "bed_height", "pressure_drop", "max_courant", "max_overlap_ratio",
-                              "pressure_iterations"});
+    std::vector<std::string> columns{"time", "bed_height", "pressure_drop", "max_courant", "max_overlap_ratio",
+                                     "pressure_iterations"};
+    if (as.enabled) {
+        for (const auto& l : an.lacey) columns.push_back("lacey_index_" + cell_tag(l.params().cell));
+        columns.insert(columns.end(), {"msd_small_m2", "msd_large_m2", "coordination_mean"});
+    }
+    io::CsvSeries timeseries(spec.out / "timeseries.csv", columns);
     io::ParticleSeries particle_out(spec.out / "particles");
     io::GridSeries fluid_out(spec.out / "fluid", fluid::grid_spec(model.fluid().grid()));
     particle_out.write(model.time(), p);
     fluid::write_fields(fluid_out, model.fluid());
+    if (as.enabled) analyse(0.0);
 
-    const double average_from = spec.average_from >= 0 ? spec.average_from : 0.5 * spec.end_time;
-    RunningMean dp_stats, height_stats;
-    std::vector<double> profile, z;
+    analysis::PressureDrop pressure({.t_start = average_from});
+    analysis::BedHeight bed_height({.threshold = as.bed_threshold});
+    std::vector<double> profile, z, row;
+    const double height0 = bed_height_of(p, spec.column, as.bed_threshold, profile, z);
+    bed_height.sample(0.0, z, profile);
     const auto steps = static_cast<std::uint64_t>(std::llround(spec.end_time / model.cfd_time_step()));
     const auto write_stride = std::max<std::uint64_t>(1, std::llround(spec.write_every / model.cfd_time_step()));
+    const auto sample_stride = std::max<std::uint64_t>(1, std::llround(as.every / model.cfd_time_step()));
     auto last_progress = wall_start;
+    double bed_wall = 0.0;
     for (std::uint64_t s = 1; s <= steps; ++s) {
         model.step();
         const double t = model.time();
-        const double height = bed_height_of(p, spec.column, profile, z);
-        const double dp = model.fluid().mean_pressure_at(0.0) - model.fluid().mean_pressure_at(height);
-        const auto& fs = model.fluid().last_stats();
-        timeseries.append(std::initializer_list<double>{t, height, dp, fs.max_courant, model.dem().max_overlap_ratio(),
-                           static_cast<double>(fs.pressure_iterations)});
-        if (t >= average_from - 1e-12) {
-            dp_stats.add(dp);
-            height_stats.add(height);
+        const auto tb = clock::now();
+        const double height = bed_height_of(p, spec.column, as.bed_threshold, profile, z);
+        const double dp = pressure.sample(t, model.fluid(), 0.0, height);
+        bed_wall += std::chrono::duration<double>(clock::now() - tb).count();
+        if (s % sample_stride == 0 || s == steps) {
+            bed_height.sample(t, z, profile);
+            if (as.enabled) analyse(t);
+            const auto& fs = model.fluid().last_stats();
+            row = {t, height, dp, fs.max_courant, model.dem().max_overlap_ratio(),
+                   static_cast<double>(fs.pressure_iterations)};
+            if (as.enabled) {
+                for (const auto& l : an.lacey) row.push_back(l.results().back().index);
+                const auto& m = an.msd.samples().back().msd;
+                row.push_back(small_species < m.size() ? m[small_species] : NAN);
+                row.push_back(large_species < m.size() ? m[large_species] : NAN);
+                row.push_back(an.coordination.mean(an.coordination.samples().size() - 1));
+                for (double& v : row)
+                    if (!std::isfinite(v)) v = -1.0;  // undefined (e.g. Lacey with < 2 valid cells)
+            }
+            timeseries.append(row);
         }
         if (s % write_stride == 0 || s == steps) {
             particle_out.write(t, p);
             fluid::write_fields(fluid_out, model.fluid());
+            pressure.write_csv(spec.out / "pressure_drop.csv");
+            bed_height.write_csv(spec.out / "bed_height.csv");
+            if (as.enabled) {
+                const auto tw = clock::now();
+                an.write(spec.out);
+                an.wall_seconds += std::chrono::duration<double>(clock::now() - tw).count();
+            }
         }
-        const auto now = std::chrono::steady_clock::now();
+        const auto now = clock::now();
         const double wall = std::chrono::duration<double>(now - wall_start).count();
         if (std::chrono::duration<double>(now - last_progress).count() >= spec.progress_every || s == steps) {
             const double rate = t / wall * 3600.0;
@@ -128,8 +291,9 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
             last_progress = now;
         }
     }
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    const double wall = std::chrono::duration<double>(clock::now() - wall_start).count();
     const auto& tm = model.timings();
+    const auto [h_mean, h_std] = bed_height.mean_std(average_from);
     io::SummaryJson summary;
     summary.set("medium", std::string(spec.medium.name));
     summary.set("umf_wen_yu", spec.umf);
@@ -138,11 +302,89 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     summary.set("particles", p.size());
     summary.set("lost_particles", n0 - p.size());
     summary.set("particle_mass_change_kg", p.total_mass() - mass0);
-    summary.set("pressure_drop_mean_pa", dp_stats.mean);
-    summary.set("pressure_drop_std_pa", dp_stats.std());
-    summary.set("bed_height_mean_m", height_stats.mean);
+    set_or_undefined(summary, "pressure_drop_mean_pa", pressure.mean());
+    set_or_undefined(summary, "pressure_drop_std_pa", pressure.std_dev());
+    set_or_undefined(summary, "pressure_drop_relative_fluctuation", pressure.relative_fluctuation());
+    set_or_undefined(summary, "bed_height_mean_m", h_mean);
+    set_or_undefined(summary, "bed_height_std_m", h_std);
     summary.set("bed_weight_pa", weight);
+    summary.set("bed_height_initial_m", height0);
+    // Solids fraction of the initial bed: particle volume over the column volume below its surface.
+    double solid_volume = 0.0;
+    for (double r : p.radius) solid_volume += sphere_volume(r);
+    summary.set("solids_fraction_initial", height0 > 0.0 ? solid_volume / (spec.column.cross_section_area() * height0) : 0.0);
+    summary.set("pressure_drop_over_bed_weight", std::isfinite(pressure.mean()) ? pressure.mean() / weight : -1.0);
     summary.set("average_from_s", average_from);
+    summary.set("d_small_m", spec.d_small);
+    summary.set("d_large_m", spec.d_large);
+    if (!p.empty()) summary.set("d32_m", correlations::sauter_mean_diameter(p));
+    summary.set("particle_density_kg_m3", spec.material.density);
+    summary.set("fluid_density_kg_m3", spec.medium.density);
+    summary.set("fluid_viscosity_pa_s", spec.medium.viscosity);
+    if (as.enabled) {
+        const auto window_values = [&](auto&& get, const auto& results) {
+            std::vector<double> v;
+            for (const auto& r : results)
+                if (r.time >= average_from - 1e-12) v.push_back(get(r));
+            return finite_mean(v);
+        };
+        for (std::size_t k = 0; k < an.lacey.size(); ++k) {
+            const auto& l = an.lacey[k];
+            const std::string tag = cell_tag(l.params().cell);
+            const auto& r = l.results();
+            const double m = l.mean_index(average_from - 1e-12);
+            if (k == an.lacey_headline) set_or_undefined(summary, "lacey_mean", m);
+            set_or_undefined(summary, "lacey_mean_" + tag, m);
+            set_or_undefined(summary, "lacey_final_" + tag, r.back().index);
+            set_or_undefined(summary, "lacey_valid_cells_" + tag,
+                             window_values([](const auto& x) { return static_cast<double>(x.valid_cells); }, r));
+            set_or_undefined(summary, "lacey_mean_occupancy_" + tag,
+                             window_values([](const auto& x) { return x.mean_occupancy; }, r));
+            set_or_undefined(summary, "lacey_rejected_share_" + tag,
+                             window_values([](const auto& x) { return x.rejected_share; }, r));
+        }
+        summary.set("species_small", small_species);
+        summary.set("species_large", large_species);
+        set_or_undefined(summary, "msd_small_final", an.msd.final_msd(small_species));
+        set_or_undefined(summary, "msd_large_final", an.msd.final_msd(large_species));
+        const double uf = an.fluctuation->value();
+        set_or_undefined(summary, "fluid_velocity_fluctuation", uf);
+        set_or_undefined(summary, "fluid_velocity_fluctuation_over_umf", uf / spec.umf);
+        summary.set("fluid_velocity_fluctuation_instants", an.fluctuation->instants());
+        // Coordination means over the window, per species and over all particles.
+        const auto& cs = an.coordination.samples();
+        auto cn_mean = [&](std::uint32_t s) {
+            std::vector<double> v;
+            for (std::size_t k = 0; k < cs.size(); ++k)
+                if (cs[k].time >= average_from - 1e-12 && (s == analysis::CoordinationNumber::all || s + 1 < cs[k].counts.size()))
+                    v.push_back(an.coordination.mean(k, s));
+            return finite_mean(v);
+        };
+        set_or_undefined(summary, "coordination_mean_small", cn_mean(small_species));
+        set_or_undefined(summary, "coordination_mean_large", cn_mean(large_species));
+        set_or_undefined(summary, "coordination_mean_all", cn_mean(analysis::CoordinationNumber::all));
+        set_or_undefined(summary, "coordination_initial_mean_all", an.coordination.mean(0));
+        auto pdf_means = [&](const auto& pdf, std::string_view stem) {
+            const bool ok = pdf.samples() > 0 && pdf.f_max() > 0.0;
+            set_or_undefined(summary, fmt::format("{}_mean_small_n", stem), ok ? pdf.mean(small_species) : NAN);
+            set_or_undefined(summary, fmt::format("{}_mean_large_n", stem), ok ? pdf.mean(large_species) : NAN);
+            set_or_undefined(summary, fmt::format("{}_mean_all_n", stem), ok ? pdf.mean() : NAN);
+            summary.set(fmt::format("{}_overflow_share", stem), ok ? pdf.overflow_share() : 0.0);
+        };
+        pdf_means(*an.contact_pdf, "contact_force");
+        pdf_means(*an.drag_pdf, "drag_force");
+        summary.set("mid_plane_snapshots", an.mid_plane->snapshots());
+        an.write(spec.out);
+    }
+    pressure.write_csv(spec.out / "pressure_drop.csv");
+    bed_height.write_csv(spec.out / "bed_height.csv");
+    summary.set("analysis_enabled", as.enabled);
+    summary.set("analyse_every_s", as.every);
+    // Wall time of the analysers (sampling and writing their CSVs), and of the bed height and
+    // pressure drop taken at every coupling step (always on).
+    summary.set("analysis_wall_seconds", an.wall_seconds);
+    summary.set("analysis_overhead_fraction", an.wall_seconds / std::max(wall - an.wall_seconds, 1e-9));
+    summary.set("bed_height_pressure_wall_seconds", bed_wall);
     summary.set("simulated_seconds", model.time());
     summary.set("wall_seconds", wall);
     summary.set("simulated_seconds_per_wall_hour", model.time() / wall * 3600.0);
@@ -152,10 +394,22 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     summary.set("seconds_forces", tm.forces);
     summary.write(spec.out / "summary.json");
     fmt::print("{}: dP {:.1f} +- {:.1f} Pa (bed weight {:.1f} Pa), bed height {:.4f} m, {} particles, {} lost\n",
-               spec.program, dp_stats.mean, dp_stats.std(), weight, height_stats.mean, p.size(), n0 - p.size());
+               spec.program, pressure.mean(), pressure.std_dev(), weight, h_mean, p.size(), n0 - p.size());
+    if (as.enabled && !an.lacey.empty())
+        fmt::print("analysis: Lacey ({}) {:.3f}, MSD small {:.3g} m2, large {:.3g} m2, u'_fz {:.3g} m/s; analysers "
+                   "took {:.3f} s of {:.1f} s wall ({:.2f} % of the rest)\n",
+                   cell_tag(an.lacey[an.lacey_headline].params().cell), an.lacey[an.lacey_headline].mean_index(average_from - 1e-12),
+                   an.msd.final_msd(small_species), an.msd.final_msd(large_species), an.fluctuation->value(),
+                   an.wall_seconds, wall, 100.0 * an.wall_seconds / std::max(wall - an.wall_seconds, 1e-9));
     fmt::print("time split: DEM {:.1f} s, mapping {:.1f} s, fluid {:.1f} s, forces {:.1f} s\n", tm.dem, tm.mapping,
                tm.fluid, tm.forces);
-    fmt::print("results in {}: timeseries.csv, summary.json, particles.h5/.xdmf, fluid.h5/.xdmf\n", spec.out.string());
+    fmt::print("results in {}: timeseries.csv, summary.json, pressure_drop.csv, bed_height.csv{}, particles.h5/.xdmf, "
+               "fluid.h5/.xdmf\n",
+               spec.out.string(),
+               as.enabled ? ", lacey_*.csv, msd.csv, trajectories.csv, coordination_number.csv, contact_force_pdf.csv, "
+                            "drag_force_pdf.csv, radial_profile.csv, axial_profile.csv, fluid_velocity_fluctuation.csv, "
+                            "mid_plane.csv"
+                          : "");
     return 0;
 }
 
@@ -188,6 +442,20 @@ int run_fluidized_bed(int argc, char** argv, const char* name, const media::Flui
         opt.add_double("average-from", -1.0, "start of the averaging window [s] (default: half the end time)", {.min = -1.0});
         opt.add_double("progress-every", 10.0, "wall seconds between progress lines", {.min = 0.0});
         opt.add_string("out", fmt::format("results/{}", name), "output directory");
+        opt.add_flag("no-analyse", "switch every analyser off (bed height and pressure drop are still measured)");
+        opt.add_double("analyse-every", 0.01, "simulated time between analyser samples and timeseries.csv rows [s]",
+                       {.min = 0.0, .min_open = true, .max = 1e4});
+        opt.add_double_list("lacey-cells", {0.005, 0.0075, 0.01}, "Lacey sampling cell edges [m], one lacey_<size>.csv each",
+                            {.min = 1e-4, .max = 1.0});
+        opt.add_int("lacey-min-particles", 3, "Lacey: cells with fewer particles are rejected", {.min = 1, .max = 100000});
+        opt.add_int_list("trajectory-ids", {}, "particle ids to follow (default: two per species, at the quartiles of height)",
+                         {.min = 0});
+        opt.add_double_list("mid-plane-times", {}, "times of the mid-plane snapshots [s] (default: --average-from and --end-time)",
+                            {.min = 0.0});
+        opt.add_int("pdf-bins", 50, "bins of the contact-force and drag-force PDFs", {.min = 1, .max = 100000});
+        opt.add_double("bed-threshold", 0.05, "solids fraction at the bed surface (bed height rule)",
+                       {.min = 0.0, .min_open = true, .max = 1.0});
+        opt.add_flag("dry-run", "check every option and the packing, print the setup and exit (nothing is run or written)");
         if (!opt.parse(argc, argv)) return 0;
 
         RunSpec spec;
@@ -215,6 +483,21 @@ int run_fluidized_bed(int argc, char** argv, const char* name, const media::Flui
         spec.average_from = opt.real("average-from");
         spec.progress_every = opt.real("progress-every");
         spec.out = opt.text("out");
+        spec.d_small = bed_spec.small.diameter;
+        spec.d_large = bed_spec.large.diameter;
+        auto& as = spec.analysis;
+        as.enabled = !opt.flag("no-analyse");
+        as.every = opt.real("analyse-every");
+        as.lacey_cells = opt.real_list("lacey-cells");
+        as.lacey_min_particles = static_cast<std::size_t>(opt.integer("lacey-min-particles"));
+        for (auto id : opt.int_list("trajectory-ids")) as.trajectory_ids.push_back(static_cast<std::uint64_t>(id));
+        as.mid_plane_times = opt.real_list("mid-plane-times");
+        as.pdf_bins = static_cast<std::size_t>(opt.integer("pdf-bins"));
+        as.bed_threshold = opt.real("bed-threshold");
+        if (as.every > spec.end_time)
+            grainflow::detail::fail("--analyse-every {} s is longer than --end-time {} s: no analyser sample would be "
+                                    "taken; give at most the end time",
+                                    as.every, spec.end_time);
         if (spec.average_from > spec.end_time)
             grainflow::detail::fail("--average-from {} s is after --end-time {} s: nothing would be averaged",
                                     spec.average_from, spec.end_time);
@@ -224,12 +507,28 @@ int run_fluidized_bed(int argc, char** argv, const char* name, const media::Flui
         particles::ParticleSet bed;
         if (!opt.text("packing").empty()) {
             bed = io::read_packing_csv(opt.text("packing"), spec.column, spec.material.density);
-        } else {
+            if (!as.trajectory_ids.empty()) {
+                std::uint64_t max_id = 0;
+                for (auto id : bed.id) max_id = std::max(max_id, id);
+                for (auto id : as.trajectory_ids)
+                    if (id > max_id)
+                        grainflow::detail::fail("--trajectory-ids: id {} is not in the packing (ids 0..{}); give ids "
+                                                "of particles of the bed",
+                                                id, max_id);
+            }
+        }
+        if (opt.flag("dry-run")) {
+            fmt::print("{}: options checked (Us {:.4g} m/s = {:.3g} Umf, end time {} s, out {}); --dry-run: nothing run\n",
+                       name, spec.us, spec.us / spec.umf, spec.end_time, spec.out.string());
+            return 0;
+        }
+        if (opt.text("packing").empty()) {
             dem::LayeredBedSpec s = bed_spec;
             s.threads = spec.threads;
-            s.time_step = std::max(spec.dt_dem, 2e-5 < 0.2 * dem::rayleigh_time_step(s.material, 0.5 * s.small.diameter)
-                                                     ? 2e-5
-                                                     : spec.dt_dem);
+            // Settle with the run's own step: the constant-torque rolling resistance chatters at
+            // rest with a kinetic energy that grows as dt^2 (about 1e-10 J per particle at
+            // 2e-5 s, the default threshold), so a larger step may never reach the threshold.
+            s.time_step = spec.dt_dem;
             fmt::print("{}: no --packing given; settling the layered bed first (DEM step {:.3g} s)\n", name, s.time_step);
             auto [settled, report] = dem::layered_binary_bed(spec.column, s);
             fmt::print("  settled {} particles in {:.3f} s simulated, {:.1f} s wall: bed height {:.4f} m, solid "
@@ -237,6 +536,10 @@ int run_fluidized_bed(int argc, char** argv, const char* name, const media::Flui
                        report.particles, report.settle_time, report.wall_seconds, report.bed_height,
                        report.solid_fraction);
             bed = std::move(settled);
+            // Kept so that later runs (a sweep) can start from it with --packing.
+            std::filesystem::create_directories(spec.out);
+            io::write_packing_csv(spec.out / "packing.csv", bed);
+            fmt::print("  settled packing written to {} (reuse it with --packing)\n", (spec.out / "packing.csv").string());
         }
         const std::string& drag = opt.text("drag");
         const bool divided = opt.text("void-fraction") == "divided";

@@ -39,6 +39,8 @@
 #include <grainflow/analysis/profiles.hpp>
 #include <grainflow/analysis/bed_height.hpp>
 #include <grainflow/analysis/umf_tangent.hpp>
+#include <grainflow/analysis/pressure_drop.hpp>
+#include <grainflow/analysis/force_pdf.hpp>
 #include <grainflow/concepts/linear_solver.hpp>
 #include <grainflow/concepts/fluid_solver.hpp>
 #include <grainflow/fluid/grid.hpp>
@@ -53,3 +55,6 @@
 #include <grainflow/coupling/void_fraction/centre.hpp>
 #include <grainflow/coupling/void_fraction/divided.hpp>
 #include <grainflow/coupling/void_fraction/mapping.hpp>
+// Analysers of the fluid fields (they need the grid)
+#include <grainflow/analysis/mid_plane.hpp>
+#include <grainflow/analysis/fluid_fluctuation.hpp>

@@ -7,6 +7,7 @@
 
 using namespace grainflow;
 using analysis::LaceyMixingIndex;
+constexpr auto by_number = LaceyMixingIndex::Composition::number;
 
 namespace {
 // A 16 x 16 x 32 lattice (spacing 2.5 mm) in the box [0, 0.04]^2 x [0, 0.08]: 64 particles per
@@ -28,7 +29,7 @@ const geometry::Box3 lattice_box{{0, 0, 0}, {0.04, 0.04, 0.08}};
 
 TEST_CASE("Lacey index of a perfectly segregated layout is 0 (up to the N-1 of the sample variance)") {
     auto p = segregated_lattice();
-    LaceyMixingIndex lacey(lattice_box, {.cell = 0.01});
+    LaceyMixingIndex lacey(lattice_box, {.cell = 0.01, .composition = by_number});
     const auto r = lacey.evaluate(p);
     CHECK(lacey.reference_species() == 1u);  // the species of the largest particle
     CHECK(r.valid_cells == 128);
@@ -41,7 +42,7 @@ TEST_CASE("Lacey index of a perfectly segregated layout is 0 (up to the N-1 of t
     CHECK(r.index == Approx(-(1.0 / (n - 1)) / (1.0 - 1.0 / 64.0)).epsilon(1e-12));
     CHECK(std::abs(r.index) < 2.0 / n);
     // The same layout with species swapped as reference: still 0.
-    LaceyMixingIndex small_ref(lattice_box, {.cell = 0.01, .reference_species = 0u});
+    LaceyMixingIndex small_ref(lattice_box, {.cell = 0.01, .reference_species = 0u, .composition = by_number});
     CHECK(small_ref.evaluate(p).index == Approx(r.index).epsilon(1e-12));
 }
 
@@ -63,7 +64,7 @@ TEST_CASE("Lacey index of a random mixture matches the expectation of a binomial
             p.add(x, large ? 2e-3 : 1.5e-3, 2230.0, large ? 1 : 0);
         }
         const double cell = 0.005;
-        LaceyMixingIndex lacey(box, {.cell = cell});
+        LaceyMixingIndex lacey(box, {.cell = cell, .composition = by_number});
         const auto r = lacey.evaluate(p);
         REQUIRE(r.valid_cells > 900);
         // Expected S^2 from the occupancies, counted independently here.
@@ -123,7 +124,7 @@ TEST_CASE("Lacey cell counting and rejection on a hand-built case") {
     for (std::uint32_t i = 0; i < order.size(); ++i) order[i] = (i * 7) % order.size();
     p.permute(order);
 
-    LaceyMixingIndex lacey(geometry::Box3{{0, 0, 0}, {0.03, 0.03, 0.03}}, {.cell = 0.01});
+    LaceyMixingIndex lacey(geometry::Box3{{0, 0, 0}, {0.03, 0.03, 0.03}}, {.cell = 0.01, .composition = by_number});
     CHECK(lacey.grid() == std::array<std::size_t, 3>{3, 3, 3});
     lacey.sample(1.5, p);
     const auto& r = lacey.results().back();
@@ -145,7 +146,7 @@ TEST_CASE("Lacey cell counting and rejection on a hand-built case") {
     CHECK(r.index == Approx((s0 - s2) / (s0 - sr)).epsilon(1e-14));
 
     // min_particles = 2 accepts the pair cell.
-    LaceyMixingIndex loose(geometry::Box3{{0, 0, 0}, {0.03, 0.03, 0.03}}, {.cell = 0.01, .min_particles = 2});
+    LaceyMixingIndex loose(geometry::Box3{{0, 0, 0}, {0.03, 0.03, 0.03}}, {.cell = 0.01, .min_particles = 2, .composition = by_number});
     const auto r2 = loose.evaluate(p);
     CHECK(r2.valid_cells == 4);
     CHECK(r2.rejected_cells == 0);
@@ -169,13 +170,40 @@ TEST_CASE("Lacey cell counting and rejection on a hand-built case") {
 TEST_CASE("Lacey: one species or a single valid cell gives NaN; bad parameters are errors") {
     particles::ParticleSet p;
     for (int i = 0; i < 5; ++i) p.add({0.001 * i + 0.001, 0.005, 0.005}, 1e-3, 2230.0, 0);
-    LaceyMixingIndex lacey(geometry::Box3{{0, 0, 0}, {0.01, 0.01, 0.01}}, {.cell = 0.01});
+    LaceyMixingIndex lacey(geometry::Box3{{0, 0, 0}, {0.01, 0.01, 0.01}}, {.cell = 0.01, .composition = by_number});
     CHECK(std::isnan(lacey.evaluate(p).index));
     CHECK_THROWS_WITH(LaceyMixingIndex(geometry::Box3{{0, 0, 0}, {0.01, 0.01, 0.01}}, {.cell = -1.0}),
                       Catch::Contains("Lacey sampling cell size = -1"));
-    CHECK_THROWS_WITH(LaceyMixingIndex(geometry::Box3{{0, 0, 0}, {0.01, 0.01, 0.01}}, {.cell = 0.01, .min_particles = 0}),
+    CHECK_THROWS_WITH(LaceyMixingIndex(geometry::Box3{{0, 0, 0}, {0.01, 0.01, 0.01}}, {.cell = 0.01, .min_particles = 0, .composition = by_number}),
                       Catch::Contains("min_particles = 0"));
     const auto column = geometry::Column::cylinder(0.14, 0.45);
-    LaceyMixingIndex paper(column, {.cell = 5e-3});
+    LaceyMixingIndex paper(column, {.cell = 5e-3, .composition = by_number});
     CHECK(paper.grid() == std::array<std::size_t, 3>{28, 28, 90});
+}
+
+TEST_CASE("Lacey by volume: a layered bed of equal masses of 3 and 4 mm beads is segregated (M ~ 0), by number it is not") {
+    // The study's layout in small: equal masses of 4 mm below 3 mm, each layer filling whole
+    // sampling cells. By number the large beads are 30 % of the particles but half the cells.
+    particles::ParticleSet p;
+    const double rs = 1.5e-3, rl = 2.0e-3;
+    for (int k = 0; k < 4; ++k)  // large: 4 x 4 x 4 lattice at 5 mm in z in [0, 0.02)
+        for (int j = 0; j < 8; ++j)
+            for (int i = 0; i < 8; ++i) p.add({2.5e-3 + 5e-3 * i, 2.5e-3 + 5e-3 * j, 2.5e-3 + 5e-3 * k}, rl, 2230, 1);
+    // small: the same mass, (4/3)^3 = 2.37 times as many, 11 x 11 x 5 = 605 (mass ratio
+    // 605 * 27 / (256 * 64) = 0.997) in the same volume above, z in [0.02, 0.04)
+    for (int k = 0; k < 5; ++k)
+        for (int j = 0; j < 11; ++j)
+            for (int i = 0; i < 11; ++i)
+                p.add({0.04 / 11 * (i + 0.5), 0.04 / 11 * (j + 0.5), 0.022 + 4e-3 * k}, rs, 2230, 0);
+    const geometry::Box3 box{{0, 0, 0}, {0.04, 0.04, 0.04}};
+    LaceyMixingIndex by_volume(box, {.cell = 0.01});
+    LaceyMixingIndex number(box, {.cell = 0.01, .composition = by_number});
+    const auto rv = by_volume.evaluate(p), rn = number.evaluate(p);
+    INFO("by volume M = " << rv.index << " (phi_m " << rv.reference_fraction << "), by number M = " << rn.index
+                          << " (phi_m " << rn.reference_fraction << ")");
+    // Every valid cell is pure, so by volume S^2 = N/(N-1) S0^2 and M = -1/(N-1) / (1 - 1/n_mean).
+    CHECK(std::abs(rv.index) < 0.05);
+    // By number, phi_m is far from the share of cells each species fills, and M comes out negative.
+    CHECK(rn.index < -0.1);
+    CHECK(rv.reference_fraction == Approx(256.0 * 64 / (256.0 * 64 + 605.0 * 27)).epsilon(1e-12));
 }

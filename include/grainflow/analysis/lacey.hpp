@@ -21,7 +21,7 @@ struct LaceyResult {
     double variance = 0.0;         ///< S^2 = sum over valid cells (phi_i - phi_m)^2 / (N - 1)
     double segregated_variance = 0.0;  ///< S0^2 = phi_m (1 - phi_m)
     double random_variance = 0.0;  ///< Sr^2 = phi_m (1 - phi_m) / n_mean
-    double reference_fraction = 0.0;  ///< phi_m: number fraction of the reference species
+    double reference_fraction = 0.0;  ///< phi_m: volume (or number) fraction of the reference species
     double mean_occupancy = 0.0;   ///< n_mean: mean particle count of the valid cells
     double rejected_share = 0.0;   ///< rejected / occupied cells
     std::size_t valid_cells = 0;   ///< N: cells with n >= min_particles
@@ -34,7 +34,8 @@ struct LaceyResult {
 /// Lacey mixing index over a grid of cubic sampling cells of edge `cell`, as in the reference
 /// study:
 ///
-///     phi_i = n_ref,i / n_i   (composition of valid cell i, by particle number)
+///     phi_i = V_ref,i / V_i   (composition of valid cell i, by particle volume, i.e. by mass
+///                              for one density; `Composition::number` counts particles instead)
 ///     S^2   = 1/(N - 1) sum_{valid i} (phi_i - phi_m)^2
 ///     S0^2  = phi_m (1 - phi_m)            (fully segregated)
 ///     Sr^2  = phi_m (1 - phi_m) / n_mean   (random mixture, n_mean = mean occupancy of valid cells)
@@ -45,8 +46,12 @@ struct LaceyResult {
 ///   Cells cut by the cylinder wall are kept as they are (their occupancy is simply lower).
 /// - Valid cells have n >= min_particles (default 3); occupied cells below that are rejected and
 ///   reported as a share of the occupied cells. Empty cells are ignored.
-/// - phi_m is the number fraction of the reference species over all particles in the grid
+/// - phi_m is the volume fraction of the reference species over all particles in the grid
 ///   (the "domain-averaged composition"), not over the valid cells only.
+/// - Why by volume: the study's bed holds equal masses of 3 and 4 mm beads, so the large ones are
+///   30 % of the particles but half the solid. In the layered start half the cells are all-large;
+///   by number, phi_m = 0.30 and those cells give S^2 = 0.29 > S0^2 = 0.21, a negative index for
+///   a fully segregated bed. By volume, phi_m = 0.5 and the segregated bed gives M = 0.
 /// - The reference species is given, or else the species of the largest particle at the first
 ///   evaluation (the large particles, as in the study), then kept.
 /// - M is NaN when fewer than 2 cells are valid or only one species is present.
@@ -55,10 +60,13 @@ class LaceyMixingIndex {
 public:
     static constexpr std::string_view name = "lacey";
 
+    enum class Composition { volume, number };
+
     struct Params {
         double cell = 7.5e-3;  ///< edge of the cubic sampling cell
         std::size_t min_particles = 3;
         std::optional<std::uint32_t> reference_species{};
+        Composition composition = Composition::volume;
     };
 
     LaceyMixingIndex(const geometry::Box3& domain, Params p) : params_(p), lo_(domain.lo) {
@@ -81,6 +89,8 @@ public:
                                     p.cell);
         total_.assign(cells, 0);
         reference_.assign(cells, 0);
+        weight_.assign(cells, 0.0);
+        weight_ref_.assign(cells, 0.0);
         if (p.reference_species) ref_species_ = *p.reference_species;
     }
     LaceyMixingIndex(const geometry::Column& column, Params p) : LaceyMixingIndex(column.bounding_box(), p) {}
@@ -92,6 +102,7 @@ public:
         const std::uint32_t ref = ref_species_.value_or(0);
         touched_.clear();
         std::size_t n_ref_all = 0;
+        double w_all = 0.0, w_ref_all = 0.0;
         const double inv = 1.0 / params_.cell;
         for (std::size_t i = 0; i < p.size(); ++i) {
             const Vec3 q = (p.position[i] - lo_) * inv;
@@ -112,9 +123,17 @@ public:
             const bool is_ref = p.species[i] == ref;
             reference_[k] += is_ref;
             n_ref_all += is_ref;
+            // Composition weight: particle volume (r^3; the constant 4/3 pi cancels) or 1.
+            const double r_i = p.radius[i];
+            const double w = params_.composition == Composition::volume ? r_i * r_i * r_i : 1.0;
+            weight_[k] += w;
+            weight_ref_[k] += is_ref ? w : 0.0;
+            w_all += w;
+            w_ref_all += is_ref ? w : 0.0;
             ++r.particles;
         }
-        r.reference_fraction = r.particles ? static_cast<double>(n_ref_all) / static_cast<double>(r.particles) : 0.0;
+        r.reference_fraction = w_all > 0.0 ? w_ref_all / w_all : 0.0;
+        (void)n_ref_all;
         const double pm = r.reference_fraction;
         double sum_sq = 0.0;
         std::size_t sum_n = 0;
@@ -124,13 +143,15 @@ public:
             if (n >= params_.min_particles) {
                 ++r.valid_cells;
                 sum_n += n;
-                const double d = static_cast<double>(reference_[k]) / n - pm;
+                const double d = weight_ref_[k] / weight_[k] - pm;
                 sum_sq += d * d;
             } else {
                 ++r.rejected_cells;
             }
             total_[k] = 0;
             reference_[k] = 0;
+            weight_[k] = 0.0;
+            weight_ref_[k] = 0.0;
         }
         r.rejected_share = r.occupied_cells ? static_cast<double>(r.rejected_cells) / r.occupied_cells : 0.0;
         r.segregated_variance = pm * (1.0 - pm);
@@ -192,6 +213,7 @@ private:
     std::array<std::size_t, 3> n_{1, 1, 1};
     std::optional<std::uint32_t> ref_species_{};
     std::vector<std::uint32_t> total_, reference_;
+    std::vector<double> weight_, weight_ref_;  ///< composition weights per cell (volume or count)
     std::vector<std::size_t> touched_;
     std::vector<LaceyResult> results_;
 };

@@ -1,5 +1,6 @@
 #pragma once
 #include <grainflow/concepts/drag_closure.hpp>
+#include <grainflow/concepts/fluid_solver.hpp>
 #include <grainflow/concepts/void_fraction.hpp>
 #include <grainflow/core/error.hpp>
 #include <grainflow/coupling/void_fraction/mapping.hpp>
@@ -28,15 +29,35 @@ enum class VoidFractionRate {
     off,
 };
 
+/// Where a particle reads the fluid velocity (for its drag) and grad p.
+enum class FluidSampling {
+    /// The mapping's own cells and weights on the cell-centred fields, the transpose of the
+    /// particle-to-grid mapping (default): the drag the particles feel is then exactly the drag
+    /// the fluid feels, and their pressure-gradient force the solid share of the fluid's grad p.
+    mapping_weights,
+    /// Trilinear interpolation of the staggered fields to the particle centre (physics.md's
+    /// wording); the two phases' momentum then differ by the interpolation (measured: 1-2 % of
+    /// the drag, about 5 % of the pressure-gradient force in a fluidized bed, so the pressure
+    /// drop falls 2-3 % below the force balance of the particles).
+    trilinear,
+};
+
 /// How the phases are coupled. Defaults are the reference study's.
 struct CouplingSettings {
     double superficial_velocity = 0.0;  ///< Us at the inlet (m/s)
     int coupling_interval = 40;         ///< Nc: DEM steps per CFD step (dt_CFD = Nc dt_DEM)
     VoidFractionRate void_fraction_rate = VoidFractionRate::solid_continuity;
+    FluidSampling fluid_sampling = FluidSampling::mapping_weights;
+    /// A CFD step whose Courant number would exceed this is split into sub-steps.
+    double max_courant = 0.5;
+    int max_fluid_substeps = 16;
 
     void validate() const {
         require_in_range("superficial velocity", superficial_velocity, 0.0, 100.0, false,
                          "Give Us >= 0 in m/s (the inlet blows upwards)");
+        require_in_range("Courant number for fluid sub-steps", max_courant, 0.0, 10.0, true);
+        if (max_fluid_substeps < 1 || max_fluid_substeps > 1000)
+            grainflow::detail::fail("max_fluid_substeps = {} is out of range: it must lie in [1, 1000]", max_fluid_substeps);
         if (coupling_interval < 1 || coupling_interval > 100000)
             grainflow::detail::fail("coupling interval = {} is out of range: it must lie in [1, 100000] DEM steps per "
                                     "CFD step (the paper uses 40)",
@@ -74,9 +95,10 @@ struct ExchangeBalance {
 ///     K = sum beta_i / V and the explicit source S = sum beta_i v_i / V;
 ///  3. one PISO step of dt_CFD = Nc dt_DEM with -K (u - v_p) semi-implicit;
 ///  4. fluid forces on every particle from the new fluid fields: drag beta_i (u(x_i) - v_i),
-///     pressure gradient -V_i grad p(x_i), buoyancy -rho_f V_i g (p excludes the hydrostatic part);
+///     pressure gradient -V_i grad p(x_i), buoyancy -rho_f V_i g (p excludes the hydrostatic part), with u and
+///     grad p read at the particle through the mapping's own weights (FluidSampling);
 ///  5. Nc DEM steps with those forces held.
-template <class FluidSolver, dem::ContactLaw Law, dem::RollingResistance Rolling, DragClosure Drag,
+template <concepts::FluidSolver FluidSolver, dem::ContactLaw Law, dem::RollingResistance Rolling, DragClosure Drag,
           VoidFractionScheme Scheme>
 class CfdDem {
 public:
@@ -118,6 +140,8 @@ public:
     double time() const { return dem_.time(); }
     double cfd_time_step() const { return settings_.coupling_interval * dem_.time_step(); }
     std::uint64_t coupling_steps() const { return coupling_steps_; }
+    /// CFD (sub-)steps taken; more than coupling_steps() when the Courant bound split steps.
+    std::uint64_t fluid_steps() const { return fluid_substeps_; }
     const CouplingTimings& timings() const { return timings_; }
     const ExchangeBalance& exchange() const { return balance_; }
     /// Drag coefficient beta_i of each particle at the last coupling (particle order of that time).
@@ -138,7 +162,7 @@ public:
         const std::size_t n = p.size();
         map_particles();
         auto t1 = clock::now();
-        fluid_.step(cfd_time_step());
+        advance_fluid();
         auto t2 = clock::now();
         apply_fluid_forces();
         auto t3 = clock::now();
@@ -164,32 +188,88 @@ private:
         af_at_particle_.resize(n);
         mapping_.template sample_at_particles<double>(mapping_.void_fraction(), af_at_particle_);
         const double alpha_min = mapping_.settings().alpha_min;
+        sample_fluid_velocity();
 #pragma omp parallel for schedule(static) num_threads(dem_.threads())
         for (std::size_t i = 0; i < n; ++i) {
             const double af = std::clamp(af_at_particle_[i], alpha_min, 1.0);
-            const Vec3 slip = fluid_.velocity_at(p.position[i]) - p.velocity[i];
+            const Vec3 slip = fluid_at_particle_[i] - p.velocity[i];
             beta_[i] = drag_.beta(medium_, 2.0 * p.radius[i], af, slip.norm());
         }
         mapping_.map_exchange(p, beta_);
         mapping_.write_exchange(fluid_.fields());
     }
 
+    /// Fluid velocity at every particle, into fluid_at_particle_.
+    void sample_fluid_velocity() {
+        const auto& p = dem_.particles();
+        const std::size_t n = p.size();
+        fluid_at_particle_.resize(n);
+        if (settings_.fluid_sampling == FluidSampling::mapping_weights) {
+            fluid_.cell_velocities(cell_velocity_);
+            mapping_.template sample_at_particles<Vec3>(cell_velocity_, fluid_at_particle_);
+        } else {
+#pragma omp parallel for schedule(static) num_threads(dem_.threads())
+            for (std::size_t i = 0; i < n; ++i) fluid_at_particle_[i] = fluid_.velocity_at(p.position[i]);
+        }
+    }
+
+    /// grad p at every particle, into gradp_at_particle_.
+    void sample_pressure_gradient() {
+        const auto& p = dem_.particles();
+        const std::size_t n = p.size();
+        gradp_at_particle_.resize(n);
+        if (settings_.fluid_sampling == FluidSampling::mapping_weights) {
+            fluid_.cell_pressure_gradients(cell_gradp_);
+            mapping_.template sample_at_particles<Vec3>(cell_gradp_, gradp_at_particle_);
+        } else {
+#pragma omp parallel for schedule(static) num_threads(dem_.threads())
+            for (std::size_t i = 0; i < n; ++i) gradp_at_particle_[i] = fluid_.pressure_gradient_at(p.position[i]);
+        }
+    }
+
     /// The fluid solver takes d af/dt as (af - af_old) / dt: set af_old for the chosen rate.
     void set_void_fraction_rate() {
-        auto& f = fluid_.fields();
-        const double dt = cfd_time_step();
+        const auto& f = fluid_.fields();
+        const std::size_t nc = f.void_fraction.size();
         switch (settings_.void_fraction_rate) {
-            case VoidFractionRate::direct:
-                break;  // af_old is the previous step's af, as the solver left it
-            case VoidFractionRate::off:
-                f.void_fraction_old = f.void_fraction;
-                break;
-            case VoidFractionRate::solid_continuity: {
-                solid_continuity_rate(rate_);
-                for (std::size_t c = 0; c < rate_.size(); ++c) f.void_fraction_old[c] = f.void_fraction[c] - dt * rate_[c];
+            case VoidFractionRate::direct: {
+                // The solver left af_old at the previous step's af.
+                const double dt = cfd_time_step();
+                rate_.resize(nc);
+                for (std::size_t c = 0; c < nc; ++c) rate_[c] = (f.void_fraction[c] - f.void_fraction_old[c]) / dt;
                 break;
             }
+            case VoidFractionRate::off:
+                rate_.assign(nc, 0.0);
+                break;
+            case VoidFractionRate::solid_continuity:
+                solid_continuity_rate(rate_);
+                break;
         }
+    }
+
+    /// The fluid solver takes d af/dt as (af - af_old) / dt: set af_old for a (sub-)step dt.
+    void apply_void_fraction_rate(double dt) {
+        auto& f = fluid_.fields();
+        for (std::size_t c = 0; c < rate_.size(); ++c) f.void_fraction_old[c] = f.void_fraction[c] - dt * rate_[c];
+    }
+
+    /// One CFD step of dt_CFD, split into equal sub-steps when the last step's Courant number
+    /// says this one would exceed `max_courant` (as CFDEMcoupling's allowCFDsubTimeStep): the
+    /// coupling interval stays as chosen, the fluid stays within its Courant bound. af, K and the
+    /// exchange source are held over the sub-steps.
+    void advance_fluid() {
+        const double dt = cfd_time_step();
+        const auto& last = fluid_.last_stats();
+        const double predicted = last.dt > 0.0 ? last.max_courant * dt / last.dt : 0.0;
+        int sub = 1;
+        if (predicted > settings_.max_courant)
+            sub = std::min(settings_.max_fluid_substeps, static_cast<int>(std::ceil(predicted / settings_.max_courant)));
+        for (int s = 0; s < sub; ++s) {
+            apply_void_fraction_rate(dt / sub);
+            fluid_.step(dt / sub);
+        }
+        fluid_substeps_ += static_cast<std::uint64_t>(sub);
     }
 
     /// d af/dt = div((1 - af) U_s) per open cell (1/s): the outward solid flux through each
@@ -233,13 +313,15 @@ private:
         const std::size_t n = p.size();
         const Vec3 g = dem_.settings().gravity;
         const double rho_f = medium_.density;
+        sample_fluid_velocity();
+        sample_pressure_gradient();
         double bx = 0, by = 0, bz = 0, sb = 0, svx = 0, svy = 0, svz = 0;
 #pragma omp parallel for schedule(static) num_threads(dem_.threads()) reduction(+ : bx, by, bz, sb, svx, svy, svz)
         for (std::size_t i = 0; i < n; ++i) {
             const double volume = sphere_volume(p.radius[i]);
-            const Vec3 drag = beta_[i] * (fluid_.velocity_at(p.position[i]) - p.velocity[i]);
+            const Vec3 drag = beta_[i] * (fluid_at_particle_[i] - p.velocity[i]);
             p.drag_force[i] = drag;
-            const Vec3 total = drag - volume * fluid_.pressure_gradient_at(p.position[i]) - rho_f * volume * g;
+            const Vec3 total = drag - volume * gradp_at_particle_[i] - rho_f * volume * g;
             // The DEM's current force holds the old fluid force; swap it for the new one so the
             // next half-kick of velocity Verlet already sees it.
             p.force[i] += total - p.fluid_force[i];
@@ -258,7 +340,7 @@ private:
         // What the fluid felt, with its cell-centred velocities: -sum_c V_c (K_c u_c - S_c).
         const auto& grid = fluid_.grid();
         const auto& f = fluid_.fields();
-        fluid_.cell_velocities(cell_velocity_);
+        if (settings_.fluid_sampling != FluidSampling::mapping_weights) fluid_.cell_velocities(cell_velocity_);
         Vec3 on_fluid = Vec3::Zero(), sc = Vec3::Zero();
         double kc = 0.0;
         for (Index c = 0; c < grid.size(); ++c) {
@@ -281,8 +363,8 @@ private:
     Drag drag_;
     Mapping mapping_;
     std::vector<double> beta_, af_at_particle_, rate_;
-    std::vector<Vec3> cell_velocity_;
-    std::uint64_t coupling_steps_ = 0;
+    std::vector<Vec3> cell_velocity_, cell_gradp_, fluid_at_particle_, gradp_at_particle_;
+    std::uint64_t coupling_steps_ = 0, fluid_substeps_ = 0;
     CouplingTimings timings_;
     ExchangeBalance balance_;
 };

@@ -129,9 +129,9 @@ public:
             p_.angular_velocity[i] += half * p_.inverse_inertia[i] * p_.torque[i];
             p_.position[i] += dt * p_.velocity[i];
             max_move2 = std::max(max_move2, (p_.position[i] - reference_position_[i]).squaredNorm());
+            // A non-finite velocity makes the position non-finite in this same drift.
             if (settings_.check_particles)
-                bad |= !(p_.position[i].allFinite() && p_.velocity[i].allFinite()) ||
-                       !column_.contains(p_.position[i], -p_.radius[i]);
+                bad |= !p_.position[i].allFinite() || !column_.contains(p_.position[i], -p_.radius[i]);
         }
         if (bad) report_bad_particle();
         auto t1 = clock::now();
@@ -575,7 +575,7 @@ private:
                     const bool touching = dist2 < rsum * rsum;
                     History& h = list_.history[k];
                     const double keep = touching ? 1.0 : 0.0;  // a separated pair forgets its history
-                    h.shear *= keep;
+                    h.shear *= keep;  // (measured: faster than a branch that writes only on separation)
                     if constexpr (rolling_has_history)
                         if (!touching) h.rolling.reset();
                     const std::size_t c = count;

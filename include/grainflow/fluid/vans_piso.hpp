@@ -254,6 +254,27 @@ public:
             for (int j = 0; j < grid_.ny(); ++j)
                 for (int i = 0; i < grid_.nx(); ++i) out[grid_.index(i, j, k)] = cell_velocity(i, j, k);
     }
+    /// Cell-centred grad p: per component the mean of the gradients on the cell's two faces of
+    /// that direction, leaving out closed, wall and inlet faces (one open face: its value; none: 0).
+    void cell_pressure_gradients(std::vector<Vec3>& out) const {
+        out.resize(static_cast<std::size_t>(grid_.size()));
+        const int nx = grid_.nx(), ny = grid_.ny(), nz = grid_.nz();
+#pragma omp parallel for schedule(static) if (par_)
+        for (int k = 0; k < nz; ++k)
+            for (int j = 0; j < ny; ++j)
+                for (int i = 0; i < nx; ++i) {
+                    Vec3 g = Vec3::Zero();
+                    for (int d = 0; d < 3; ++d) {
+                        const auto& c = comp_[d];
+                        const Index lo = c.node(i, j, k);
+                        const Index hi = c.node(i + (d == 0), j + (d == 1), k + (d == 2));
+                        const bool a = c.state[lo] == unknown, b = c.state[hi] == unknown;
+                        const int n = a + b;
+                        g[d] = n ? ((a ? c.gradp[lo] : 0.0) + (b ? c.gradp[hi] : 0.0)) / n : 0.0;
+                    }
+                    out[static_cast<std::size_t>(grid_.index(i, j, k))] = g;
+                }
+    }
     /// Net outflow + V d af/dt of every cell (m^3/s) with the current fluxes, for checks.
     double cell_imbalance(Index c, double dt) const {
         const auto [i, j, k] = grid_.ijk(c);

@@ -1,0 +1,350 @@
+#!/usr/bin/python3
+"""Plots of a water_bed / air_bed run directory or a sweep directory, as PNGs in that directory.
+
+    examples/plot.py DIR            # DIR holds summary.json (a run) or sweep.csv (a sweep)
+    examples/plot.py DIR --no-runs  # a sweep: only the sweep figures, not each run's
+
+Needs Python 3 with numpy and matplotlib (Debian: python3-numpy python3-matplotlib). Everything
+is read from the analysers' CSV files and summary.json; the HDF5 snapshots (particles.h5,
+fluid.h5, with their .xdmf) are for ParaView and h5py scripts. Prints the PNGs it wrote.
+"""
+import argparse
+import csv
+import json
+import math
+import os
+import re
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+G = 9.80665
+written = []
+
+
+def read_csv(path):
+    """Columns of a CSV with a header line, as a dict of numpy arrays (text columns kept as str)."""
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    if not rows:
+        return {}
+    header, body = rows[0], rows[1:]
+    cols = {}
+    for k, name in enumerate(header):
+        values = [r[k] for r in body if len(r) > k]
+        try:
+            cols[name] = np.array([float(v) for v in values])
+        except ValueError:
+            cols[name] = np.array(values)
+    return cols
+
+
+def save(fig, path):
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    written.append(path)
+
+
+def species_names(summary):
+    small = summary.get("species_small", 0)
+    large = summary.get("species_large", 1)
+    d_s = summary.get("d_small_m", float("nan")) * 1e3
+    d_l = summary.get("d_large_m", float("nan")) * 1e3
+    return {str(small): f"small ({d_s:g} mm)", str(large): f"large ({d_l:g} mm)", "all": "all"}
+
+
+def title_of(summary):
+    return "{} at Us/Umf = {:.3g} (Us = {:.4g} m/s)".format(summary.get("medium", "?"), summary.get("us_over_umf", float("nan")),
+                                                          summary.get("us", float("nan")))
+
+
+# ---- one run ----------------------------------------------------------------------------------
+
+
+def plot_run(d):
+    with open(os.path.join(d, "summary.json")) as f:
+        s = json.load(f)
+    names = species_names(s)
+    title = title_of(s)
+    p = lambda name: os.path.join(d, name)  # noqa: E731
+    avg_from = s.get("average_from_s", 0.0)
+
+    # Bed height and pressure drop over time.
+    if os.path.exists(p("pressure_drop.csv")):
+        dp = read_csv(p("pressure_drop.csv"))
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+        bh = read_csv(p("bed_height.csv")) if os.path.exists(p("bed_height.csv")) else None
+        a1.plot(dp["time_s"], dp["bed_height_m"] * 1e3, lw=0.8, label="every coupling step")
+        if bh is not None:
+            a1.plot(bh["time_s"], bh["bed_height_m"] * 1e3, "o", ms=2, label="analyser samples")
+        a1.set_ylabel("bed height H (mm)")
+        a1.legend(loc="lower right", fontsize=8)
+        a1.set_title(title)
+        a2.plot(dp["time_s"], dp["pressure_drop_pa"], lw=0.8, label="dP inlet to bed surface")
+        a2.axhline(s["bed_weight_pa"], color="k", ls="--", lw=1, label="bed weight per area")
+        a2.axvspan(avg_from, dp["time_s"][-1] if len(dp["time_s"]) else avg_from, color="0.9", zorder=0,
+                   label="averaging window")
+        # The start-up transient (the fluid accelerating through the bed) can reach many times the
+        # bed weight in the first steps: scale the axis to the rest and say so.
+        late = dp["pressure_drop_pa"][dp["time_s"] >= 0.05 * dp["time_s"].max()] if len(dp["time_s"]) else []
+        if len(late):
+            hi = 1.5 * max(s["bed_weight_pa"], np.percentile(late, 99.5))
+            lo = min(0.0, np.percentile(late, 0.5))
+            if dp["pressure_drop_pa"].max() > hi or dp["pressure_drop_pa"].min() < lo:
+                a2.set_ylim(lo, hi)
+                a2.text(0.01, 0.97, "start-up transient clipped", transform=a2.transAxes, va="top", fontsize=7)
+        a2.set_xlabel("time t (s)")
+        a2.set_ylabel("pressure drop dP (Pa)")
+        a2.legend(loc="lower right", fontsize=8)
+        save(fig, p("bed_height_pressure_drop.png"))
+
+    # Lacey index over time.
+    lacey = sorted(f for f in os.listdir(d) if f.startswith("lacey_") and f.endswith(".csv"))
+    if lacey:
+        fig, ax = plt.subplots(figsize=(7, 4))
+        for f in sorted(lacey, key=lambda f: read_csv(p(f))["cell_size_m"][0]):
+            c = read_csv(p(f))
+            ax.plot(c["time_s"], c["lacey_index"], label="cell {:g} mm".format(c["cell_size_m"][0] * 1e3))
+        ax.set_xlabel("time t (s)")
+        ax.set_ylabel("Lacey mixing index M (-)")
+        ax.axhline(0, color="0.6", lw=0.5)
+        ax.axhline(1, color="0.6", lw=0.5, ls="--")
+        ax.set_title(title)
+        ax.legend(fontsize=8)
+        save(fig, p("lacey_time.png"))
+
+    # MSD per species.
+    if os.path.exists(p("msd.csv")):
+        c = read_csv(p("msd.csv"))
+        fig, ax = plt.subplots(figsize=(7, 4))
+        for k in c:
+            if k.startswith("msd_species_"):
+                sp = k.split("_")[2]
+                ax.plot(c["time_s"], c[k] * 1e6, label=names.get(sp, "species " + sp))
+        ax.set_xlabel("time t (s)")
+        ax.set_ylabel("mean square displacement (mm$^2$)")
+        ax.set_title(title)
+        ax.legend(fontsize=8)
+        save(fig, p("msd.png"))
+
+    # PDFs: coordination number (first and last sample), contact force, drag force.
+    pdf_files = [f for f in ("coordination_number.csv", "contact_force_pdf.csv", "drag_force_pdf.csv") if os.path.exists(p(f))]
+    if pdf_files:
+        fig, axes = plt.subplots(1, len(pdf_files), figsize=(4.3 * len(pdf_files), 3.8))
+        axes = np.atleast_1d(axes)
+        for ax, f in zip(axes, pdf_files):
+            c = read_csv(p(f))
+            if f == "coordination_number.csv":
+                times = np.unique(c["time_s"])
+                for t, ls in ((times[0], "--"), (times[-1], "-")):
+                    for sp in sorted(set(c["species"])):
+                        m = (c["time_s"] == t) & (c["species"] == sp)
+                        ax.plot(c["coordination_number"][m], c["pdf"][m], ls, marker=".",
+                                label="{}, t = {:.3g} s".format(names.get(sp, sp), t))
+                ax.set_xlabel("coordination number CN (-)")
+                ax.set_ylabel("PDF (-)")
+                ax.set_title("coordination number")
+            else:
+                for sp in sorted(set(c["species"])):
+                    m = c["species"] == sp
+                    ax.plot(c["force_centre_n"][m] * 1e3, c["pdf_per_n"][m] * 1e-3, label=names.get(sp, sp))
+                if "contact" in f:
+                    ax.set_yscale("log")  # most particles carry little, collisions give a long tail
+                ax.set_xlabel(("contact" if "contact" in f else "drag") + " force |F| (mN)")
+                ax.set_ylabel("PDF (1/mN)")
+                ax.set_title(("total contact force" if "contact" in f else "drag force") + f", t >= {avg_from:.3g} s")
+            ax.legend(fontsize=7)
+        save(fig, p("pdfs.png"))
+
+    # Radial and axial profiles.
+    if os.path.exists(p("radial_profile.csv")) and os.path.exists(p("axial_profile.csv")):
+        r = read_csv(p("radial_profile.csv"))
+        a = read_csv(p("axial_profile.csv"))
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 4))
+        a1.plot(r["r_centre_m"] * 1e3, r["mean_axial_velocity_m_s"] * 1e3, "o-")
+        a1.axhline(0, color="0.6", lw=0.5)
+        a1.set_xlabel("radius r (mm)")
+        a1.set_ylabel("time-averaged axial particle velocity (mm/s)")
+        a1.set_title("radial profile")
+        a2.plot(a["rms_axial_velocity_fluctuation_m_s"] * 1e3, a["z_centre_m"] * 1e3, "o-")
+        a2.set_xlabel("RMS axial particle velocity fluctuation (mm/s)")
+        a2.set_ylabel("height z (mm)")
+        a2.set_title("axial profile")
+        fig.suptitle(f"{title}, t >= {avg_from:.3g} s", fontsize=10)
+        save(fig, p("profiles.png"))
+
+    # Mid-plane maps of the last snapshot, and the RMS fluid fluctuation map.
+    if os.path.exists(p("mid_plane.csv")):
+        c = read_csv(p("mid_plane.csv"))
+        if len(c.get("time_s", [])):
+            t = c["time_s"].max()
+            m = c["time_s"] == t
+            fields = [("solids_fraction", "solids fraction (-)", 1.0, "viridis"),
+                      ("fluid_uz_m_s", "fluid axial velocity (mm/s)", 1e3, "coolwarm"),
+                      ("particle_vz_m_s", "particle axial velocity (mm/s)", 1e3, "coolwarm")]
+            fl = read_csv(p("fluid_velocity_fluctuation.csv")) if os.path.exists(p("fluid_velocity_fluctuation.csv")) else None
+            n = len(fields) + (fl is not None)
+            fig, axes = plt.subplots(1, n, figsize=(3.0 * n, 5.5))
+            for ax, (k, label, scale, cmap) in zip(axes, fields):
+                img, extent = grid_image(c["s_m"][m], c["z_m"][m], c[k][m] * scale)
+                vmax = np.nanmax(np.abs(img)) if cmap == "coolwarm" else None
+                im = ax.imshow(img, origin="lower", extent=extent, aspect="equal", cmap=cmap,
+                               vmin=-vmax if vmax else None, vmax=vmax)
+                fig.colorbar(im, ax=ax, shrink=0.8, label=label)
+                ax.set_xlabel("x (mm)")
+                ax.set_ylabel("z (mm)")
+            if fl is not None:
+                img, extent = grid_image(fl["s_m"], fl["z_m"], fl["rms_axial_velocity_fluctuation_m_s"] * 1e3)
+                im = axes[-1].imshow(img, origin="lower", extent=extent, aspect="equal", cmap="magma")
+                fig.colorbar(im, ax=axes[-1], shrink=0.8, label="RMS fluid axial velocity fluctuation (mm/s)")
+                axes[-1].set_xlabel("x (mm)")
+                axes[-1].set_ylabel("z (mm)")
+                axes[-1].set_title("t >= {:.3g} s".format(avg_from), fontsize=9)
+            fig.suptitle(f"mid-plane y = 0 at t = {t:.3g} s: {title}", fontsize=10)
+            save(fig, p("mid_plane.png"))
+
+    # Trajectories in 3D.
+    if os.path.exists(p("trajectories.csv")):
+        c = read_csv(p("trajectories.csv"))
+        fig = plt.figure(figsize=(6, 7))
+        ax = fig.add_subplot(projection="3d")
+        for pid in np.unique(c["id"]):
+            m = c["id"] == pid
+            ax.plot(c["x_m"][m] * 1e3, c["y_m"][m] * 1e3, c["z_m"][m] * 1e3, lw=1, label=f"id {int(pid)}")
+            ax.scatter(c["x_m"][m][:1] * 1e3, c["y_m"][m][:1] * 1e3, c["z_m"][m][:1] * 1e3, s=10)
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("y (mm)")
+        ax.set_zlabel("z (mm)")
+        ax.set_title("particle trajectories (dot: start)\n" + title, fontsize=9)
+        ax.legend(fontsize=7, loc="upper left")
+        save(fig, p("trajectories.png"))
+
+
+def grid_image(s, z, v):
+    """A 2-D image from scattered cell values on a regular (s, z) lattice (NaN where absent)."""
+    su, zu = np.unique(np.round(s, 12)), np.unique(np.round(z, 12))
+    img = np.full((len(zu), len(su)), np.nan)
+    i = np.searchsorted(su, np.round(s, 12))
+    k = np.searchsorted(zu, np.round(z, 12))
+    img[k, i] = v
+    ds = su[1] - su[0] if len(su) > 1 else 1e-3
+    dz = zu[1] - zu[0] if len(zu) > 1 else 1e-3
+    extent = [(su[0] - ds / 2) * 1e3, (su[-1] + ds / 2) * 1e3, (zu[0] - dz / 2) * 1e3, (zu[-1] + dz / 2) * 1e3]
+    return img, extent
+
+
+# ---- a sweep ----------------------------------------------------------------------------------
+
+
+def ergun_dp(us, mu, rho, af, d, height):
+    s = 1.0 - af
+    return height * (150.0 * s * s * mu * us / (af ** 3 * d * d) + 1.75 * s * rho * us * np.abs(us) / (af ** 3 * d))
+
+
+def plot_sweep(d):
+    c = read_csv(os.path.join(d, "sweep.csv"))
+    with open(os.path.join(d, "sweep_summary.json")) as f:
+        s = json.load(f)
+    medium = s.get("medium", "?")
+    order = np.argsort(c["us"])
+    c = {k: v[order] for k, v in c.items()}
+    us = c["us"]
+
+    # dP vs Us with the Ergun line, the weight plateau and the tangent fit.
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    err = c.get("pressure_drop_std_pa")
+    ax.errorbar(us * 1e3, c["pressure_drop_mean_pa"], yerr=err, fmt="o", capsize=3, label="simulation (mean +- std)")
+    u = np.linspace(0, us.max() * 1.05, 200)
+    if "solids_fraction_initial" in c and "d32_m" in c:
+        af = 1.0 - c["solids_fraction_initial"][0]
+        ax.plot(u * 1e3, ergun_dp(u, c["fluid_viscosity_pa_s"][0], c["fluid_density_kg_m3"][0], af, c["d32_m"][0],
+                                  c["bed_height_initial_m"][0]),
+                "C1-", label="Ergun (settled bed, d32, af = {:.3f})".format(af))
+    ax.axhline(s["bed_weight_pa"], color="k", ls="--", lw=1, label="bed weight per area")
+    ax.axvline(s["umf_wen_yu"] * 1e3, color="C2", ls=":", label="Umf Wen-Yu")
+    if "umf_numerical" in s:
+        ax.axvline(s["umf_numerical"] * 1e3, color="C3", ls="-.",
+                   label="Umf numerical = {:.2f} x Wen-Yu".format(s["umf_numerical_over_wen_yu"]))
+        ax.plot(u * 1e3, np.minimum(s["umf_fit_fixed_slope_pa_s_m"] * u, s["umf_fit_plateau_pa"]), "C3-", lw=0.8,
+                label="tangent fit")
+    ax.set_ylim(0, max(s["bed_weight_pa"], np.nanmax(c["pressure_drop_mean_pa"])) * 1.4)
+    ax.set_xlabel("superficial velocity Us (mm/s)")
+    ax.set_ylabel("pressure drop dP (Pa)")
+    ax.set_title(f"{medium}: pressure drop vs superficial velocity")
+    ax.legend(fontsize=8, loc="lower right")
+    save(fig, os.path.join(d, "sweep_pressure_drop.png"))
+
+    # Lacey index vs Us/Umf.
+    keys = sorted((k for k in c if re.fullmatch(r"lacey_mean_[0-9p]+mm", k)),
+                  key=lambda k: float(k[len("lacey_mean_"):-2].replace("p", ".")))
+    if keys:
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for k in keys:
+            ax.plot(c["us_over_umf"], c[k], "o-", label="cell {} mm".format(k[len("lacey_mean_"):-2].replace("p", ".")))
+        ax.set_xlabel("Us/Umf (-)")
+        ax.set_ylabel("time-averaged Lacey index M (-)")
+        ax.set_title(f"{medium}: mixing vs superficial velocity")
+        ax.legend(fontsize=8)
+        save(fig, os.path.join(d, "sweep_lacey.png"))
+
+    # Fluctuations vs Us/Umf: fluid velocity (the study's figure) and relative dP fluctuation.
+    if "fluid_velocity_fluctuation_over_umf" in c:
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.8))
+        a1.plot(c["us_over_umf"], c["fluid_velocity_fluctuation_over_umf"], "o-")
+        a1.set_xlabel("Us/Umf (-)")
+        a1.set_ylabel(r"$u'_{f,z}/U_{mf}$ (-)")
+        a1.set_title("RMS axial fluid velocity fluctuation")
+        a2.plot(c["us_over_umf"], 100 * c["pressure_drop_relative_fluctuation"], "o-")
+        a2.set_xlabel("Us/Umf (-)")
+        a2.set_ylabel("std(dP) / mean(dP) (%)")
+        a2.set_title("pressure-drop fluctuation")
+        fig.suptitle(medium, fontsize=10)
+        save(fig, os.path.join(d, "sweep_fluctuations.png"))
+
+    # Bed expansion and MSD vs Us/Umf.
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.8))
+    a1.plot(c["us_over_umf"], c["bed_height_mean_m"] * 1e3, "o-")
+    a1.set_xlabel("Us/Umf (-)")
+    a1.set_ylabel("mean bed height (mm)")
+    a1.set_title("bed expansion")
+    if "msd_small_final" in c:
+        a2.semilogy(c["us_over_umf"], c["msd_small_final"] * 1e6, "o-", label="small")
+        a2.semilogy(c["us_over_umf"], c["msd_large_final"] * 1e6, "s-", label="large")
+        a2.set_xlabel("Us/Umf (-)")
+        a2.set_ylabel("final MSD (mm$^2$)")
+        a2.set_title("mean square displacement at the end")
+        a2.legend(fontsize=8)
+    fig.suptitle(medium, fontsize=10)
+    save(fig, os.path.join(d, "sweep_bed.png"))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("dir", help="a run directory (summary.json) or a sweep directory (sweep.csv)")
+    ap.add_argument("--no-runs", action="store_true", help="sweep: skip the figures of each run")
+    a = ap.parse_args()
+    d = a.dir
+    if os.path.exists(os.path.join(d, "sweep.csv")):
+        plot_sweep(d)
+        if not a.no_runs:
+            for sub in sorted(os.listdir(d)):
+                if os.path.exists(os.path.join(d, sub, "summary.json")):
+                    plot_run(os.path.join(d, sub))
+    elif os.path.exists(os.path.join(d, "summary.json")):
+        plot_run(d)
+    else:
+        sys.exit(f"error: {d} holds neither summary.json (a run) nor sweep.csv (a sweep); give the --out directory of "
+                 "water_bed, air_bed or sweep")
+    for w in written:
+        print(w)
+    if not written:
+        sys.exit(f"error: nothing to plot in {d}")
+
+
+if __name__ == "__main__":
+    main()

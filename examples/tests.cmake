@@ -1,0 +1,123 @@
+# Short runs of the programs as tests (included by examples/CMakeLists.txt when tests are on):
+# water_bed and air_bed for a few milliseconds of simulated time with every analyser on, a sweep
+# of two tiny runs, and plot.py on the sweep (when Python 3 with numpy and matplotlib is found).
+# All of it takes well under two minutes on one core.
+
+set(_ex_work ${CMAKE_CURRENT_BINARY_DIR}/program_tests)
+file(MAKE_DIRECTORY ${_ex_work})
+
+# A small packing made here, so no test waits for a bed to settle: a lattice of 3 mm spheres over
+# 4 mm spheres (spacing 4.2 mm, no contacts) in the default 0.05 m column; lengths in micrometres.
+set(_packing ${_ex_work}/lattice_packing.csv)
+set(_csv "x,y,z,radius,species\n")
+foreach(layer RANGE 0 3)
+  if(layer LESS 2)
+    set(_r 2000)
+    set(_species 1)
+  else()
+    set(_r 1500)
+    set(_species 0)
+  endif()
+  math(EXPR _z "2100 + ${layer} * 4200")
+  math(EXPR _rmax2 "(25000 - 2100) * (25000 - 2100)")
+  foreach(ix RANGE -5 5)
+    foreach(iy RANGE -5 5)
+      math(EXPR _x "${ix} * 4200")
+      math(EXPR _y "${iy} * 4200")
+      math(EXPR _d2 "${_x} * ${_x} + ${_y} * ${_y}")
+      if(_d2 LESS _rmax2)
+        set(_csv "${_csv}${_x}e-6,${_y}e-6,${_z}e-6,${_r}e-6,${_species}\n")
+      endif()
+    endforeach()
+  endforeach()
+endforeach()
+file(WRITE ${_packing} "${_csv}")
+
+# A checker: every file of FILES (separated by '|') exists and is not empty.
+set(_check ${_ex_work}/check_files.cmake)
+file(WRITE ${_check} [=[
+string(REPLACE "|" ";" _files "${FILES}")
+foreach(f IN LISTS _files)
+  if(NOT EXISTS "${f}")
+    message(FATAL_ERROR "missing output: ${f}")
+  endif()
+  file(SIZE "${f}" _size)
+  if(_size EQUAL 0)
+    message(FATAL_ERROR "empty output: ${f}")
+  endif()
+endforeach()
+message(STATUS "all outputs present")
+]=])
+
+set(_run_opts --packing ${_packing} --end-time 0.01 --analyse-every 0.005 --write-every 0.005 --threads 1)
+
+# water_bed: a short run with every analyser, then its files.
+add_test(NAME "programs: water_bed short run" COMMAND water_bed ${_run_opts} --out ${_ex_work}/water_bed)
+set_tests_properties("programs: water_bed short run" PROPERTIES FIXTURES_SETUP water_bed_run TIMEOUT 60)
+set(_wb ${_ex_work}/water_bed)
+set(_wb_files ${_wb}/summary.json ${_wb}/timeseries.csv ${_wb}/pressure_drop.csv ${_wb}/bed_height.csv
+    ${_wb}/lacey_5mm.csv ${_wb}/lacey_7p5mm.csv ${_wb}/lacey_10mm.csv ${_wb}/msd.csv ${_wb}/trajectories.csv
+    ${_wb}/coordination_number.csv ${_wb}/contact_force_pdf.csv ${_wb}/drag_force_pdf.csv ${_wb}/radial_profile.csv
+    ${_wb}/axial_profile.csv ${_wb}/fluid_velocity_fluctuation.csv ${_wb}/mid_plane.csv ${_wb}/particles.h5
+    ${_wb}/fluid.h5)
+string(REPLACE ";" "|" _wb_files "${_wb_files}")
+add_test(NAME "programs: water_bed writes every analyser's file"
+         COMMAND ${CMAKE_COMMAND} "-DFILES=${_wb_files}" -P ${_check})
+set_tests_properties("programs: water_bed writes every analyser's file" PROPERTIES FIXTURES_REQUIRED water_bed_run)
+add_test(NAME "programs: water_bed summary holds the analysers' means"
+         COMMAND ${CMAKE_COMMAND} -E cat ${_wb}/summary.json)
+set_tests_properties("programs: water_bed summary holds the analysers' means" PROPERTIES
+  FIXTURES_REQUIRED water_bed_run
+  PASS_REGULAR_EXPRESSION "\"lacey_mean\".*\"msd_small_final\".*\"msd_large_final\".*\"fluid_velocity_fluctuation\".*\"coordination_mean_all\".*\"analysis_overhead_fraction\"")
+
+# air_bed: the same program with the other medium, without the analysers.
+add_test(NAME "programs: air_bed short run without analysers"
+         COMMAND air_bed ${_run_opts} --no-analyse --out ${_ex_work}/air_bed)
+set_tests_properties("programs: air_bed short run without analysers" PROPERTIES TIMEOUT 60)
+
+# Bad analyser options: a clear error, exit code 2.
+add_test(NAME "programs: water_bed refuses a Lacey cell of 0"
+         COMMAND water_bed --packing ${_packing} --lacey-cells 0.005,0 --dry-run)
+set_tests_properties("programs: water_bed refuses a Lacey cell of 0" PROPERTIES
+  PASS_REGULAR_EXPRESSION "error: .*lacey-cells")
+add_test(NAME "programs: water_bed refuses --analyse-every beyond --end-time"
+         COMMAND water_bed --packing ${_packing} --end-time 0.01 --analyse-every 0.1 --dry-run)
+set_tests_properties("programs: water_bed refuses --analyse-every beyond --end-time" PROPERTIES
+  PASS_REGULAR_EXPRESSION "error: --analyse-every 0.1 s is longer than --end-time 0.01 s")
+
+# sweep: two tiny runs in parallel, then its tables.
+add_test(NAME "programs: sweep of two runs"
+         COMMAND sweep --medium water --us-over-umf-list 1,3 --jobs 2 ${_run_opts} --out ${_ex_work}/sweep)
+set_tests_properties("programs: sweep of two runs" PROPERTIES FIXTURES_SETUP sweep_run TIMEOUT 90)
+set(_sw ${_ex_work}/sweep)
+add_test(NAME "programs: sweep writes sweep.csv and sweep_summary.json"
+         COMMAND ${CMAKE_COMMAND} "-DFILES=${_sw}/sweep.csv|${_sw}/sweep_summary.json|${_sw}/water_1/summary.json|${_sw}/water_3/summary.json"
+                 -P ${_check})
+set_tests_properties("programs: sweep writes sweep.csv and sweep_summary.json" PROPERTIES FIXTURES_REQUIRED sweep_run)
+add_test(NAME "programs: sweep.csv columns" COMMAND ${CMAKE_COMMAND} -E cat ${_sw}/sweep.csv)
+set_tests_properties("programs: sweep.csv columns" PROPERTIES FIXTURES_REQUIRED sweep_run
+  PASS_REGULAR_EXPRESSION "^medium,us_over_umf,us,.*pressure_drop_mean_pa.*lacey_mean.*\nwater,1,.*\nwater,3,")
+add_test(NAME "programs: sweep refuses --us" COMMAND sweep --us 0.1)
+set_tests_properties("programs: sweep refuses --us" PROPERTIES PASS_REGULAR_EXPRESSION "error: --us cannot be given to sweep")
+
+# plot.py on the sweep (and its runs), when Python 3 with numpy and matplotlib is there.
+set(_plot_python "")
+foreach(_py /usr/bin/python3 python3)
+  find_program(_py_path NAMES ${_py} NO_CACHE)
+  if(_py_path)
+    execute_process(COMMAND ${_py_path} -c "import numpy, matplotlib" RESULT_VARIABLE _py_rc OUTPUT_QUIET ERROR_QUIET)
+    if(_py_rc EQUAL 0)
+      set(_plot_python ${_py_path})
+      break()
+    endif()
+  endif()
+  unset(_py_path)
+endforeach()
+if(_plot_python)
+  add_test(NAME "programs: plot.py on the sweep"
+           COMMAND ${_plot_python} ${CMAKE_CURRENT_SOURCE_DIR}/plot.py ${_sw})
+  set_tests_properties("programs: plot.py on the sweep" PROPERTIES FIXTURES_REQUIRED sweep_run TIMEOUT 90
+    PASS_REGULAR_EXPRESSION "sweep_pressure_drop.png.*water_3/trajectories.png")
+else()
+  message(STATUS "examples: no Python 3 with numpy and matplotlib (Debian: python3-numpy python3-matplotlib); the plot.py test is skipped")
+endif()

@@ -1,0 +1,125 @@
+// Bad input to the coupled model and to the water_bed program is refused with a clear message
+// before anything is written; and the model's template slots accept exactly the right types.
+#include <catch2/catch.hpp>
+#include "coupling_test_util.hpp"
+#include <grainflow/io/packing_csv.hpp>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+
+using namespace grainflow;
+namespace fs = std::filesystem;
+
+// ---- compile time: the model composes with every closure and scheme, and only with closures --
+namespace {
+template <class Drag, class Scheme>
+concept composes = requires {
+    typename coupling::CfdDem<fluid::VansPiso<>, dem::HertzMindlin, dem::rolling::ConstantTorque, Drag, Scheme>;
+};
+/// Looks like a closure but its beta may throw: not a DragClosure (the coupling's loops are noexcept).
+struct ThrowingDrag {
+    static constexpr std::string_view name = "throwing";
+    double beta(const media::Fluid&, double, double, double) const { return 1.0; }
+    Vec3 force(const media::Fluid&, double, double, const Vec3& s) const { return s; }
+};
+/// A closure without a name.
+struct NamelessDrag {
+    double beta(const media::Fluid&, double, double, double) const noexcept { return 1.0; }
+    Vec3 force(const media::Fluid&, double, double, const Vec3& s) const noexcept { return s; }
+};
+}  // namespace
+static_assert(composes<coupling::drag::DiFelice, coupling::void_fraction::Divided>);
+static_assert(composes<coupling::drag::DiFelice, coupling::void_fraction::Centre>);
+static_assert(composes<coupling::drag::ErgunWenYu, coupling::void_fraction::Divided>);
+static_assert(composes<coupling::drag::ErgunWenYu, coupling::void_fraction::Centre>);
+static_assert(!composes<int, coupling::void_fraction::Divided>);
+static_assert(!composes<ThrowingDrag, coupling::void_fraction::Divided>);
+static_assert(!composes<NamelessDrag, coupling::void_fraction::Divided>);
+static_assert(!composes<coupling::void_fraction::Divided, coupling::void_fraction::Divided>);  // slots swapped
+static_assert(!composes<coupling::drag::DiFelice, coupling::drag::DiFelice>);
+static_assert(std::is_constructible_v<cpl_test::Model<coupling::drag::DiFelice>,
+                                      dem::DemSolver<>, fluid::Grid, media::Fluid, coupling::CouplingSettings>);
+
+// ---- the library ---------------------------------------------------------------------------
+namespace {
+cpl_test::Model<coupling::drag::DiFelice> model_with(coupling::CouplingSettings cs, const Vec3& x = {0, 0, 0.05}) {
+    const auto col = geometry::Column::cylinder(0.03, 0.1);
+    particles::ParticleSet p;
+    p.add(x, 1.5e-3, 2230.0, 0);
+    auto species = cpl_test::one_species(p);
+    dem::DemSolver<> dem(std::move(p), species, col, {});
+    return {std::move(dem), fluid::Grid(col, {6, 6, 20}), media::water(), cs};
+}
+}  // namespace
+
+TEST_CASE("bad input to the model: negative Us, a coupling interval of 0, Us changed to a negative value") {
+    CHECK_THROWS_WITH(model_with({-0.01, 40}), Catch::Contains("superficial velocity"));
+    CHECK_THROWS_WITH(model_with({0.01, 0}), Catch::Contains("coupling interval = 0"));
+    CHECK_THROWS_WITH(model_with({0.01, -3}), Catch::Contains("coupling interval"));
+    auto m = model_with({0.01, 40});
+    CHECK_THROWS_WITH(m.set_superficial_velocity(-1.0), Catch::Contains("superficial velocity"));
+}
+
+// ---- the program ---------------------------------------------------------------------------
+namespace {
+struct Run {
+    int code = 0;
+    std::string err;
+};
+
+/// Runs water_bed with `args`, stderr captured; the output directory is `out`.
+Run water_bed(const std::string& args, const fs::path& out) {
+    const fs::path exe = fs::path(GRAINFLOW_BINARY_DIR) / "examples" / "water_bed";
+    REQUIRE(fs::exists(exe));
+    const fs::path err = fs::temp_directory_path() / "grainflow_cpl_bad_input_stderr.txt";
+    std::string cmd;  // appended piecewise (a chain of operator+ trips a false -Wrestrict in GCC 12)
+    for (const std::string& part : {std::string("\""), exe.string(), std::string("\" "), args, std::string(" --out \""),
+                                    out.string(), std::string("\" > /dev/null 2> \""), err.string(), std::string("\"")})
+        cmd.append(part);
+    const int status = std::system(cmd.c_str());
+    Run r;
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    std::ifstream in(err);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    r.err = ss.str();
+    fs::remove(err);
+    return r;
+}
+
+void check_refused(const std::string& args, const std::vector<std::string>& mentions) {
+    const fs::path out = fs::temp_directory_path() / "grainflow_cpl_bad_input_out";
+    fs::remove_all(out);
+    const Run r = water_bed(args, out);
+    INFO("water_bed " << args << "\nstderr: " << r.err);
+    CHECK(r.code != 0);
+    for (const auto& m : mentions) CHECK_THAT(r.err, Catch::Contains(m, Catch::CaseSensitive::No));
+    CHECK_FALSE(fs::exists(out));  // nothing written before the input is checked
+    fs::remove_all(out);
+}
+}  // namespace
+
+TEST_CASE("bad input to water_bed: each refused with the option and value named, no output left behind") {
+    check_refused("--us -0.1", {"--us", "-0.1"});
+    check_refused("--us-over-umf -2", {"--us-over-umf", "-2"});
+    check_refused("--coupling-interval 0", {"--coupling-interval", "0"});
+    check_refused("--drag stokes", {"--drag", "stokes"});
+    check_refused("--void-fraction smooth", {"--void-fraction", "smooth"});
+
+    // A packing that does not fit the column: settled in a wider column than the default 0.05 m.
+    const fs::path csv = fs::temp_directory_path() / "grainflow_cpl_wide_packing.csv";
+    particles::ParticleSet p;
+    p.add({0.0, 0.0, 0.01}, 1.5e-3, 2230.0, 0);
+    p.add({0.04, 0.0, 0.01}, 1.5e-3, 2230.0, 0);  // 40 mm off the axis of a 50 mm column
+    io::write_packing_csv(csv, p);
+    std::string packing = "--packing \"";
+    packing.append(csv.string()).append("\"");
+    check_refused(packing, {"column"});
+    // And one sticking out of the top of a short column.
+    check_refused(packing + " --column-diameter 0.1 --column-height 0.005", {"column"});
+    fs::remove(csv);
+}
