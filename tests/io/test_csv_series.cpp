@@ -1,3 +1,4 @@
+#include "io_test_util.hpp"
 #include <catch2/catch.hpp>
 #include <grainflow/io/csv_series.hpp>
 #include <grainflow/io/hdf5.hpp>
@@ -7,12 +8,7 @@ using namespace grainflow;
 namespace fs = std::filesystem;
 
 namespace {
-fs::path scratch(const std::string& name) {
-    fs::path d = fs::path(GRAINFLOW_BINARY_DIR) / "test_io_scratch" / name;
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-}
+using grainflow::testing::scratch;
 }  // namespace
 
 TEST_CASE("csv series: a restarted series equals the straight one line by line") {

@@ -1,3 +1,4 @@
+#include "io_test_util.hpp"
 #include <catch2/catch.hpp>
 #include <grainflow/io/hdf5.hpp>
 #include <grainflow/io/xdmf.hpp>
@@ -10,12 +11,7 @@ using namespace grainflow;
 namespace fs = std::filesystem;
 
 namespace {
-fs::path scratch(const std::string& name) {
-    fs::path d = fs::path(GRAINFLOW_BINARY_DIR) / "test_io_scratch" / name;
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-}
+using grainflow::testing::scratch;
 
 particles::ParticleSet some_particles(std::size_t n, double shift = 0.0) {
     particles::ParticleSet p;

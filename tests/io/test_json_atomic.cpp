@@ -1,3 +1,4 @@
+#include "io_test_util.hpp"
 #include <catch2/catch.hpp>
 #include <grainflow/io/atomic_file.hpp>
 #include <grainflow/io/summary_json.hpp>
@@ -9,12 +10,7 @@ using namespace grainflow;
 namespace fs = std::filesystem;
 
 namespace {
-fs::path scratch(const std::string& name) {
-    fs::path d = fs::path(GRAINFLOW_BINARY_DIR) / "test_io_scratch" / name;
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-}
+using grainflow::testing::scratch;
 }  // namespace
 
 TEST_CASE("atomic write: replaces the file and an interrupted write leaves the previous one intact") {

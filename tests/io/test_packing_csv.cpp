@@ -1,3 +1,4 @@
+#include "io_test_util.hpp"
 #include <catch2/catch.hpp>
 #include <grainflow/io/packing_csv.hpp>
 #include <chrono>
@@ -8,12 +9,7 @@ using namespace grainflow;
 namespace fs = std::filesystem;
 
 namespace {
-fs::path scratch(const std::string& name) {
-    fs::path d = fs::path(GRAINFLOW_BINARY_DIR) / "test_io_scratch" / name;
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-}
+using grainflow::testing::scratch;
 const auto column = geometry::Column::cylinder(0.14, 0.45);
 #ifdef NDEBUG
 constexpr double time_factor = 1.0;
