@@ -15,6 +15,7 @@
 #include <grainflow/correlations/fluidization.hpp>
 #include <grainflow/correlations/sauter.hpp>
 #include <grainflow/coupling/cfd_dem.hpp>
+#include <grainflow/dem/packing.hpp>
 #include <grainflow/coupling/drag/di_felice.hpp>
 #include <grainflow/coupling/drag/ergun_wen_yu.hpp>
 #include <grainflow/coupling/void_fraction/centre.hpp>
@@ -176,6 +177,25 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
                Scheme::name, spec.dt_dem, spec.dt_dem / model.dem().rayleigh_time_step(), model.cfd_time_step());
     fmt::print("  Us {:.4g} m/s = {:.3g} Umf (Wen-Yu, small diameter: {:.4g} m/s); bed weight {:.1f} Pa\n", spec.us,
                spec.us / spec.umf, spec.umf, weight);
+    {   // The correlations that set up and read the run, and the dimensionless groups.
+        const double rho_p = spec.material.density;
+        double d_min = INFINITY, d_max = 0.0;
+        for (double r : p.radius) {
+            d_min = std::min(d_min, 2 * r);
+            d_max = std::max(d_max, 2 * r);
+        }
+        const double d32 = correlations::sauter_mean_diameter(p);
+        const double ar_small = correlations::archimedes(spec.medium, d_min, rho_p);
+        const double umf_large = correlations::wen_yu_umf(spec.medium, d_max, rho_p);
+        const double solid_volume = p.total_volume();
+        const double h0 = dem::bed_surface_height(p, spec.column);
+        const double af0 = h0 > 0 ? 1.0 - solid_volume / (spec.column.cross_section_area() * h0) : 1.0;
+        fmt::print("  Ar (small) {:.4g}, Re_mf (Wen-Yu) {:.4g}; Umf of the large particles {:.4g} m/s; d32 {:.4g} mm; "
+                   "Ergun dP of the packed bed at Us (H {:.4f} m, af {:.3f}) {:.1f} Pa\n",
+                   ar_small, correlations::wen_yu_reynolds_mf(ar_small), umf_large, d32 * 1e3, h0, af0,
+                   correlations::ergun_pressure_gradient(spec.medium, spec.us, af0, d32) * h0);
+        fmt::print("  {}\n", correlations::dimensionless_groups(spec.medium, rho_p, d32, 0.5 * spec.umf, 3.0 * spec.umf).describe());
+    }
 
     const double average_from = spec.average_from >= 0 ? spec.average_from : 0.5 * spec.end_time;
     const auto& as = spec.analysis;

@@ -152,3 +152,46 @@ TEST_CASE("the linear spring-dashpot restores the pair's restitution", "[dem][ph
         CHECK(dem.particles().velocity[0].z() / 0.5 == Approx(e).epsilon(0.01));
     }
 }
+
+TEST_CASE("coordination number: 12 at the centre of an FCC cluster, 6 inside a simple-cubic lattice", "[dem][analysis]") {
+    const double r = 1.5e-3, d = 2 * r * (1 - 1e-4);  // neighbours at contact (overlap 1e-4 d)
+    auto count_centre = [&](const std::vector<Vec3>& offsets) {
+        particles::ParticleSet p;
+        const Vec3 c(0, 0, 0.02);
+        p.add(c, r, 2230, 0);
+        for (const auto& o : offsets) p.add(c + o, r, 2230, 0);
+        dem::DemSolver<> dem(p, glass_species(0.6), geometry::Column::box(0.04, 0.04, 0.04), settings(1e-6));
+        dem.update_coordination_numbers();
+        const auto& q = dem.particles();
+        for (std::size_t i = 0; i < q.size(); ++i)
+            if (q.id[i] == 0) return q.coordination_number[i];
+        return 0u;
+    };
+    std::vector<Vec3> fcc;  // the 12 nearest neighbours of an FCC site: (+-1, +-1, 0)/sqrt 2 and permutations
+    for (int a = 0; a < 3; ++a)
+        for (int s1 : {-1, 1})
+            for (int s2 : {-1, 1}) {
+                Vec3 v = Vec3::Zero();
+                v[a] = s1;
+                v[(a + 1) % 3] = s2;
+                fcc.push_back(v * (d / std::sqrt(2.0)));
+            }
+    CHECK(count_centre(fcc) == 12u);
+    std::vector<Vec3> sc;
+    for (int a = 0; a < 3; ++a)
+        for (int s : {-1, 1}) {
+            Vec3 v = Vec3::Zero();
+            v[a] = s * d;
+            sc.push_back(v);
+        }
+    // The second shell of a simple-cubic lattice (edge diagonals at sqrt 2 d) is not in contact.
+    for (int a = 0; a < 3; ++a)
+        for (int s1 : {-1, 1})
+            for (int s2 : {-1, 1}) {
+                Vec3 v = Vec3::Zero();
+                v[a] = s1 * d;
+                v[(a + 1) % 3] = s2 * d;
+                sc.push_back(v);
+            }
+    CHECK(count_centre(sc) == 6u);
+}
