@@ -4,6 +4,11 @@ include(Catch)
 # One Catch2 main, compiled once for every test program.
 add_library(grainflow_catch_main STATIC catch_main.cpp)
 target_link_libraries(grainflow_catch_main PUBLIC Catch2::Catch2 grainflow_dev_flags)
+if(GRAINFLOW_SANITIZE)
+  # GCC 12 at -O1 with the sanitizers reports a false "may be used uninitialized" inside
+  # libstdc++'s std::regex, which Catch2's main instantiates; this translation unit is Catch2's.
+  target_compile_options(grainflow_catch_main PRIVATE -Wno-maybe-uninitialized)
+endif()
 
 # One test program per area: every tests/<area>/*.cpp joins test_<area>.
 file(GLOB _areas LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
