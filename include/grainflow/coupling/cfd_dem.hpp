@@ -158,8 +158,6 @@ public:
     void step() {
         using clock = std::chrono::steady_clock;
         auto t0 = clock::now();
-        auto& p = dem_.particles();
-        const std::size_t n = p.size();
         map_particles();
         auto t1 = clock::now();
         advance_fluid();
@@ -173,7 +171,6 @@ public:
         timings_.forces += std::chrono::duration<double>(t3 - t2).count();
         timings_.dem += std::chrono::duration<double>(t4 - t3).count();
         ++coupling_steps_;
-        (void)n;
     }
 
 private:

@@ -208,14 +208,8 @@ public:
     /// Test hooks: re-order the particles by `old_of_new` (as a spatial sort does) and rebuild;
     /// wipe every contact history and recompute the forces.
     void reorder_for_test(const std::vector<std::uint32_t>& old_of_new) {
-        p_.permute(old_of_new);
-        permute_wall_history(old_of_new);
-        bin_particles();
-        list_.rebuild(p_.position, p_.radius, settings_.skin, grid_, cell_of_, cell_start_, members_, old_of_new,
-                      threads_);
-        reference_position_.assign(p_.position.begin(), p_.position.end());
-        update_wall_mask();
-        prepare_force_buffers();
+        reorder(old_of_new);
+        rebuild_list(old_of_new);
         recompute_forces();
     }
     void clear_history_for_test() {
@@ -275,26 +269,35 @@ private:
     /// carrying the contact history over.
     void rebuild() {
         auto t0 = std::chrono::steady_clock::now();
-        const std::size_t n = p_.size();
         const bool sort = settings_.sort_every > 0 && (rebuilds_ % settings_.sort_every == 0);
         bin_particles();
         std::vector<std::uint32_t>& old_of_new = order_scratch_;
         old_of_new.clear();
         if (sort) {
             old_of_new.assign(members_.begin(), members_.end());
-            p_.permute(old_of_new);
-            permute_wall_history(old_of_new);
-            bin_particles();  // members are now 0..n-1 in cell order
+            reorder(old_of_new);
         }
+        rebuild_list(old_of_new);
+        ++rebuilds_;
+        ++timings_.rebuilds;
+        timings_.neighbor += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    }
+
+    /// Puts the particles (and their wall histories) in the order `old_of_new` and re-bins them.
+    void reorder(const std::vector<std::uint32_t>& old_of_new) {
+        p_.permute(old_of_new);
+        permute_wall_history(old_of_new);
+        bin_particles();  // members are now 0..n-1 in cell order
+    }
+
+    /// Rebuilds the Verlet list from the current binning (carrying histories over through
+    /// `old_of_new`, empty when the order did not change) and everything derived from it.
+    void rebuild_list(const std::vector<std::uint32_t>& old_of_new) {
         list_.rebuild(p_.position, p_.radius, settings_.skin, grid_, cell_of_, cell_start_, members_, old_of_new,
                       threads_);
         reference_position_.assign(p_.position.begin(), p_.position.end());
         update_wall_mask();
         prepare_force_buffers();
-        ++rebuilds_;
-        ++timings_.rebuilds;
-        timings_.neighbor += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        (void)n;
     }
 
     /// Marks, per particle, the walls within its radius plus the skin: only those can touch it
@@ -349,7 +352,6 @@ private:
     void prepare_force_buffers() {
         const std::size_t n = p_.size();
         range_begin_.resize(threads_ + 1);
-        spill_end_.resize(threads_);
         for (int t = 0; t <= threads_; ++t) range_begin_[t] = n * t / threads_;
         spill_force_.resize(threads_);
         spill_torque_.resize(threads_);
@@ -357,7 +359,6 @@ private:
             std::size_t end = range_begin_[t + 1];
             for (std::size_t i = range_begin_[t]; i < range_begin_[t + 1]; ++i)
                 if (list_.offsets[i + 1] > list_.offsets[i]) end = std::max<std::size_t>(end, list_.partners[list_.offsets[i + 1] - 1] + 1);
-            spill_end_[t] = end;
             spill_force_[t].resize(end - range_begin_[t + 1]);
             spill_torque_[t].resize(end - range_begin_[t + 1]);
         }
@@ -380,7 +381,6 @@ private:
     /// the compiler can vectorize it and the processor overlap the square roots of many contacts.
     void evaluate_batch(ContactBatch& b) {
         const double dt = settings_.time_step;
-        const double* x = p_.position.data()->data();
         const double* v = p_.velocity.data()->data();
         const double* w = p_.angular_velocity.data()->data();
         const double* rad = p_.radius.data();
@@ -388,7 +388,6 @@ private:
         const std::uint32_t* sp = p_.species.data();
         const particles::PairCoefficients* pairs = &species_.pair(0, 0);
         const std::size_t ns = species_.size();
-        (void)x;
         const int count = static_cast<int>(b.size);
 #pragma omp simd
         for (int c = 0; c < count; ++c) {
@@ -635,7 +634,7 @@ private:
     std::vector<History> wall_history_;
     std::vector<Vec3> reference_position_;
     std::vector<std::uint32_t> cell_of_, cell_start_, members_, fill_scratch_, order_scratch_;
-    std::vector<std::size_t> range_begin_, spill_end_;
+    std::vector<std::size_t> range_begin_;
     std::vector<std::vector<Vec3>> spill_force_, spill_torque_;
     std::vector<std::unique_ptr<ContactBatch>> batches_;
     std::vector<std::uint32_t> wall_mask_;
