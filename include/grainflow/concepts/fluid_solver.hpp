@@ -16,6 +16,7 @@ concept FluidSolver = requires(F f, const F cf, double dt, const Vec3& x, double
     { f.fields() } -> std::same_as<fluid::FluidFields&>;
     { f.step(dt) } -> std::convertible_to<const fluid::StepStats&>;
     { f.mark_void_fraction_baseline() };
+    { f.after_restore() };  // after its visit_state (core/state.hpp) restored a checkpoint
     { cf.time() } -> std::convertible_to<double>;
     { cf.velocity_at(x) } -> std::convertible_to<Vec3>;
     { cf.pressure_gradient_at(x) } -> std::convertible_to<Vec3>;

@@ -3,6 +3,7 @@
 #include <grainflow/concepts/fluid_solver.hpp>
 #include <grainflow/concepts/void_fraction.hpp>
 #include <grainflow/core/error.hpp>
+#include <grainflow/core/state.hpp>
 #include <grainflow/coupling/void_fraction/mapping.hpp>
 #include <grainflow/dem/dem_solver.hpp>
 #include <grainflow/fluid/vans_piso.hpp>
@@ -146,6 +147,27 @@ public:
     const ExchangeBalance& exchange() const { return balance_; }
     /// Drag coefficient beta_i of each particle at the last coupling (particle order of that time).
     const std::vector<double>& drag_coefficients() const { return beta_; }
+
+    /// Restart state (core/state.hpp): the DEM under dem/, the fluid under fluid/, the coupling's
+    /// counters, Us and the last exchange. The mapping and the per-particle samples are recomputed
+    /// at the start of every step, so they are not state.
+    template <class V>
+    void visit_state(V&& v) {
+        state::visit_nested(v, "dem", dem_);
+        state::visit_nested(v, "fluid", fluid_);
+        v("coupling/steps", coupling_steps_);
+        v("coupling/fluid_steps", fluid_substeps_);
+        v("coupling/superficial_velocity", settings_.superficial_velocity);
+        v("coupling/drag_coefficients", beta_);
+        v("coupling/exchange", balance_);
+    }
+    void after_restore() {
+        dem_.after_restore();
+        fluid_.after_restore();
+        set_superficial_velocity(settings_.superficial_velocity);
+        if (beta_.size() != dem_.particles().size())
+            throw error("the restored drag coefficients do not match the particles: the checkpoint is damaged");
+    }
 
     /// Changes Us (a sweep may step it up in one run).
     void set_superficial_velocity(double us) {

@@ -113,6 +113,45 @@ public:
     const VerletList<History>& neighbor_list() const { return list_; }
     const std::vector<History>& wall_history() const { return wall_history_; }
 
+    /// Restart state (core/state.hpp): the particles in their current (spatially sorted) order,
+    /// the Verlet list with its contact histories, the wall histories, the positions of the last
+    /// list build, the clock and the counters. Restored, the solver continues bit for bit: the
+    /// next rebuild happens at the same step and re-sorts the same way.
+    template <class V>
+    void visit_state(V&& v) {
+        p_.for_each_field([&](const char* name, auto& field) { v(std::string("particles/") + name, field); });
+        v("time", time_);
+        v("steps", steps_);
+        v("rebuilds", rebuilds_);
+        v("list/offsets", list_.offsets);
+        v("list/partners", list_.partners);
+        v("list/history", list_.history);
+        v("wall_history", wall_history_);
+        v("reference_position", reference_position_);
+        v("wall_mask", wall_mask_);
+    }
+    /// After visit_state restored the state: checks that it fits together and re-derives what
+    /// depends on it (time-step limit, neighbour cells, per-thread force buffers).
+    void after_restore() {
+        const std::size_t n = p_.size();
+        bool ok = n > 0 && list_.offsets.size() == n + 1 && list_.offsets.back() == list_.partners.size() &&
+                  list_.history.size() == list_.partners.size() && wall_history_.size() == n * walls_.size() &&
+                  reference_position_.size() == n && wall_mask_.size() == n;
+        p_.for_each_field([&](const char*, const auto& field) { ok = ok && field.size() == n; });
+        for (std::size_t k = 0; ok && k < list_.partners.size(); ++k) ok = list_.partners[k] < n;
+        for (std::size_t i = 0; ok && i < n; ++i) ok = p_.species[i] < species_.size();
+        if (!ok)
+            throw error("the restored DEM state is inconsistent (particle arrays, neighbour list and histories do "
+                        "not fit together): the checkpoint is damaged or of another bed");
+        rayleigh_ = INFINITY;
+        for (std::size_t i = 0; i < n; ++i)
+            rayleigh_ = std::min(rayleigh_, dem::rayleigh_time_step(species_.material(p_.species[i]), p_.radius[i]));
+        check_time_step(settings_.time_step, rayleigh_);
+        const geometry::Box3 box = column_.bounding_box();
+        grid_ = CellGrid(box.lo, box.hi, 2.0 * p_.max_radius() + settings_.skin);
+        prepare_force_buffers();
+    }
+
     /// Advances one velocity-Verlet step.
     void step() {
         using clock = std::chrono::steady_clock;

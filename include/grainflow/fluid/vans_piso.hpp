@@ -203,6 +203,46 @@ public:
         return stats_;
     }
 
+    /// Restart state (core/state.hpp): every field, the face pressure gradients the particles
+    /// read, the last step's statistics (the coupling sizes its sub-steps from them), the clock.
+    /// The momentum and pressure coefficients are rebuilt from these at every step.
+    template <class V>
+    void visit_state(V&& v) {
+        v("void_fraction", f_.void_fraction);
+        v("void_fraction_old", f_.void_fraction_old);
+        v("pressure", f_.pressure);
+        v("exchange_coefficient", f_.exchange_coefficient);
+        v("exchange_source", f_.exchange_source);
+        v("u", f_.u);
+        v("v", f_.v);
+        v("w", f_.w);
+        v("flux_x", f_.flux_x);
+        v("flux_y", f_.flux_y);
+        v("flux_z", f_.flux_z);
+        v("gradp_x", comp_[0].gradp);
+        v("gradp_y", comp_[1].gradp);
+        v("gradp_z", comp_[2].gradp);
+        v("last_stats", stats_);
+        v("time", time_);
+        v("steps", steps_);
+        v("void_fraction_history", history_);
+        v("courant_warned", warned_);
+        v("inlet_velocity", settings_.inlet_velocity);
+    }
+    /// After visit_state restored the state: checks the field sizes against the grid.
+    void after_restore() {
+        const auto nc = static_cast<std::size_t>(grid_.size());
+        bool ok = f_.void_fraction.size() == nc && f_.void_fraction_old.size() == nc && f_.pressure.size() == nc &&
+                  f_.exchange_coefficient.size() == nc && f_.exchange_source.size() == nc;
+        for (int d = 0; d < 3; ++d)
+            ok = ok && f_.velocity(d).size() == static_cast<std::size_t>(grid_.face_count(d)) &&
+                 f_.flux(d).size() == f_.velocity(d).size() && comp_[d].gradp.size() == comp_[d].ap.size();
+        if (!ok)
+            throw error("the restored fluid fields do not fit the grid: the checkpoint is of another grid (give the "
+                        "--cells of the run that wrote it)");
+        set_inlet_velocity(settings_.inlet_velocity);
+    }
+
     // ---- queries -------------------------------------------------------------------------------
 
     /// Interstitial fluid velocity at x, trilinear in each staggered component (walls give 0).

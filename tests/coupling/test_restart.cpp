@@ -1,0 +1,159 @@
+// Checkpoint and restart of the coupled model: a run continued from a checkpoint by a freshly
+// built model is bitwise the run that went straight through (same thread count), and a
+// checkpoint that fails while being written leaves the previous one usable.
+#include "coupling_test_util.hpp"
+#include <grainflow/io/checkpoint.hpp>
+#include <grainflow/core/random.hpp>
+#include <catch2/catch.hpp>
+#include <fstream>
+#include <cstring>
+#include <filesystem>
+
+using namespace grainflow;
+using cpl_test::Model;
+
+namespace {
+
+using RestartModel = Model<coupling::drag::DiFelice>;
+
+std::filesystem::path scratch(const std::string& name) {
+    auto d = std::filesystem::path(GRAINFLOW_BINARY_DIR) / "test_coupling_scratch" / name;
+    std::filesystem::remove_all(d);
+    std::filesystem::create_directories(d);
+    return d;
+}
+
+/// The settled box bed, stirred (random velocities up to 0.1 m/s) so that the Verlet list is
+/// rebuilt and the particles re-sorted within a few coupling steps, with a thin skin.
+RestartModel make_model() {
+    particles::ParticleSet bed = cpl_test::settled_box_bed();
+    Random rng(7);
+    for (auto& v : bed.velocity) v = Vec3(rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1));
+    const auto column = geometry::Column::box(0.03, 0.03, 0.12);
+    dem::DemSettings ds;
+    ds.time_step = 5e-6;
+    ds.skin = 5e-5;
+    ds.threads = 2;
+    auto species = cpl_test::one_species(bed);
+    dem::DemSolver<> dem(std::move(bed), std::move(species), column, ds);
+    return RestartModel(std::move(dem), fluid::Grid(column, {8, 8, 32}), media::water(), {.superficial_velocity = 0.08});
+}
+
+template <class T>
+bool bitwise_equal(const std::vector<T>& a, const std::vector<T>& b) {
+    return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+void require_same_state(RestartModel& a, RestartModel& b) {
+    REQUIRE(a.time() == b.time());
+    REQUIRE(a.coupling_steps() == b.coupling_steps());
+    REQUIRE(a.dem().step_count() == b.dem().step_count());
+    auto& pa = a.dem().particles();
+    auto& pb = b.dem().particles();
+    pa.for_each_field([&](const char* name, const auto& field) {
+        bool same = false;
+        pb.for_each_field([&](const char* other, const auto& f2) {
+            if constexpr (std::is_same_v<std::decay_t<decltype(field)>, std::decay_t<decltype(f2)>>)
+                if (std::strcmp(name, other) == 0) same = bitwise_equal(field, f2);
+        });
+        INFO("particle field " << name);
+        CHECK(same);
+    });
+    const auto& fa = a.fluid().fields();
+    const auto& fb = b.fluid().fields();
+    CHECK(bitwise_equal(fa.pressure, fb.pressure));
+    CHECK(bitwise_equal(fa.u, fb.u));
+    CHECK(bitwise_equal(fa.v, fb.v));
+    CHECK(bitwise_equal(fa.w, fb.w));
+    CHECK(bitwise_equal(fa.void_fraction, fb.void_fraction));
+    CHECK(bitwise_equal(fa.void_fraction_old, fb.void_fraction_old));
+    CHECK(bitwise_equal(fa.flux_z, fb.flux_z));
+    CHECK(bitwise_equal(a.dem().neighbor_list().partners, b.dem().neighbor_list().partners));
+    CHECK(a.fluid().last_stats().pressure_iterations == b.fluid().last_stats().pressure_iterations);
+}
+
+void save(RestartModel& m, const std::filesystem::path& path) {
+    io::write_checkpoint(path, [&](io::StateWriter& w) { m.visit_state(w); });
+}
+void load(RestartModel& m, const std::filesystem::path& path) {
+    io::read_checkpoint(path, [&](io::StateReader& r) { m.visit_state(r); });
+    m.after_restore();
+}
+
+}  // namespace
+
+TEST_CASE("restart: N coupling steps, checkpoint, a fresh model restored runs N more bitwise as 2N straight") {
+    const int n = 4;
+    const auto dir = scratch("restart_round_trip");
+    RestartModel straight = make_model();
+    for (int s = 0; s < 2 * n; ++s) straight.step();
+
+    RestartModel first = make_model();
+    for (int s = 0; s < n; ++s) first.step();
+    const auto rebuilds_at_checkpoint = first.dem().timings().rebuilds;
+    save(first, dir / "checkpoint.h5");
+
+    RestartModel resumed = make_model();  // built from the initial bed, then overwritten
+    load(resumed, dir / "checkpoint.h5");
+    REQUIRE(resumed.time() == first.time());
+    REQUIRE(resumed.coupling_steps() == static_cast<std::uint64_t>(n));
+    const auto rebuilds_before = resumed.dem().timings().rebuilds;
+    for (int s = 0; s < n; ++s) resumed.step();
+    // The restarted half rebuilt and re-sorted the list: the histories' carry-over is covered.
+    INFO("rebuilds in the first half " << rebuilds_at_checkpoint << ", after the restart "
+                                       << resumed.dem().timings().rebuilds - rebuilds_before);
+    REQUIRE(resumed.dem().timings().rebuilds - rebuilds_before > 0);
+    require_same_state(straight, resumed);
+    // And the tangential histories are in use (some contacts slid or stuck with a history).
+    std::size_t with_history = 0;
+    for (const auto& h : resumed.dem().neighbor_list().history) with_history += h.shear.squaredNorm() > 0.0;
+    CHECK(with_history > 0);
+}
+
+TEST_CASE("restart: a checkpoint that fails while being written leaves the previous one usable") {
+    const auto dir = scratch("restart_interrupted");
+    const auto path = dir / "checkpoint.h5";
+    RestartModel m = make_model();
+    m.step();
+    save(m, path);
+    const double t_saved = m.time();
+    m.step();
+    // The second checkpoint dies half way (the state of the fluid is never written).
+    int written = 0;
+    REQUIRE_THROWS_WITH(io::write_checkpoint(path,
+                                             [&](io::StateWriter& w) {
+                                                 state::visit_nested(w, "dem", m.dem());
+                                                 ++written;
+                                                 throw run_error("simulated crash while writing");
+                                             }),
+                        Catch::Contains("simulated crash"));
+    REQUIRE(written == 1);
+    // A process killed mid-write leaves its temporary behind: it must not be mistaken for the checkpoint.
+    { std::ofstream(path.string() + ".tmp.99999") << "half a file"; }
+    for (const auto& e : std::filesystem::directory_iterator(dir))
+        if (e.path().filename().string().find(".tmp.") != std::string::npos) CHECK(e.path().filename() == "checkpoint.h5.tmp.99999");
+    RestartModel resumed = make_model();
+    load(resumed, path);
+    CHECK(resumed.time() == t_saved);
+    CHECK(resumed.coupling_steps() == 1);
+    resumed.step();
+    require_same_state(m, resumed);
+}
+
+TEST_CASE("restart: a checkpoint of another grid or a file that is not a checkpoint is refused by name") {
+    const auto dir = scratch("restart_mismatch");
+    RestartModel m = make_model();
+    m.step();
+    save(m, dir / "checkpoint.h5");
+
+    const auto column = geometry::Column::box(0.03, 0.03, 0.12);
+    particles::ParticleSet bed = cpl_test::settled_box_bed();
+    dem::DemSolver<> dem(bed, cpl_test::one_species(bed), column, {});
+    RestartModel other(std::move(dem), fluid::Grid(column, {6, 6, 24}), media::water(), {.superficial_velocity = 0.08});
+    REQUIRE_THROWS_WITH(load(other, dir / "checkpoint.h5"), Catch::Contains("another grid"));
+
+    { std::ofstream(dir / "not_a_checkpoint.h5") << "x,y,z\n"; }
+    RestartModel fresh = make_model();
+    REQUIRE_THROWS_WITH(load(fresh, dir / "not_a_checkpoint.h5"), Catch::Contains("not an HDF5 file"));
+    REQUIRE_THROWS_WITH(load(fresh, dir / "missing.h5"), Catch::Contains("no such file"));
+}
