@@ -138,6 +138,19 @@ public:
         f.close();
     }
 
+    /// Restart state (core/state.hpp): the recorded series (times and heights).
+    template <class V>
+    void visit_state(V&& v) {
+        v("times", times_);
+        v("heights", heights_);
+    }
+    /// After visit_state restored the state: checks that the series pair up.
+    void after_restore() {
+        if (times_.size() != heights_.size())
+            grainflow::detail::fail("bed height: the checkpoint holds {} times and {} heights: it is damaged",
+                                    times_.size(), heights_.size());
+    }
+
 private:
     Params p_;
     std::vector<double> times_, heights_;

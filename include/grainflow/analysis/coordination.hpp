@@ -4,7 +4,9 @@
 #include <grainflow/concepts/analyser.hpp>
 #include <grainflow/particles/particle_set.hpp>
 #include <algorithm>
+#include <cstddef>
 #include <cstdint>
+#include <iterator>
 #include <vector>
 
 namespace grainflow::analysis {
@@ -80,6 +82,43 @@ public:
             }
         }
         f.close();
+    }
+
+    /// Restart state (core/state.hpp): every sample and the species count. A sample's rows are
+    /// stored one after the other (species rows, then all), with the sample's time and row count.
+    template <class V>
+    void visit_state(V&& v) {
+        std::vector<double> times;
+        std::vector<std::uint64_t> rows;
+        std::vector<std::vector<std::uint64_t>> counts;
+        for (const auto& s : samples_) {
+            times.push_back(s.time);
+            rows.push_back(s.counts.size());
+            counts.insert(counts.end(), s.counts.begin(), s.counts.end());
+        }
+        v("species", species_);
+        v("sample_times", times);
+        v("sample_rows", rows);
+        v("counts", counts);
+        // Re-join the samples (a writer gets back what it wrote).
+        std::uint64_t total = 0;
+        bool ok = rows.size() == times.size();
+        for (auto r : rows) {
+            total += r;
+            ok = ok && r > 0;
+        }
+        if (!ok || total != counts.size())
+            grainflow::detail::fail("coordination number: the checkpoint holds {} sample times, {} row counts and {} "
+                                    "rows that do not fit together: it is damaged",
+                                    times.size(), rows.size(), counts.size());
+        samples_.resize(times.size());
+        auto next = counts.begin();
+        for (std::size_t k = 0; k < times.size(); ++k) {
+            const auto end = next + static_cast<std::ptrdiff_t>(rows[k]);
+            samples_[k].time = times[k];
+            samples_[k].counts.assign(std::make_move_iterator(next), std::make_move_iterator(end));
+            next = end;
+        }
     }
 
 private:

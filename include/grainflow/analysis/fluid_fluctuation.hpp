@@ -86,6 +86,22 @@ public:
         f.close();
     }
 
+    /// Restart state (core/state.hpp): the running moments of every plane cell, the sampled
+    /// instants and the time of the next one. The plane's cells come from the grid and Params.
+    template <class V>
+    void visit_state(V&& v) {
+        v("moments", moments_);
+        v("times", times_);
+        v("next_time", next_);
+    }
+    /// After visit_state restored the state: checks the cell count against the plane.
+    void after_restore() {
+        if (moments_.size() != cells_.size())
+            grainflow::detail::fail("fluid velocity fluctuation: the checkpoint holds {} plane cells, this grid and "
+                                    "plane have {}; restart with the grid and plane of the run that wrote it",
+                                    moments_.size(), cells_.size());
+    }
+
 private:
     Params p_;
     std::vector<detail::PlaneCell> cells_;

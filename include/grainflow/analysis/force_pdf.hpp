@@ -4,10 +4,12 @@
 #include <grainflow/analysis/histogram.hpp>
 #include <grainflow/concepts/analyser.hpp>
 #include <grainflow/core/error.hpp>
+#include <grainflow/core/state.hpp>
 #include <grainflow/particles/particle_set.hpp>
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
 #include <vector>
 
 namespace grainflow::analysis {
@@ -122,6 +124,43 @@ public:
             }
         }
         f.close();
+    }
+
+    /// Restart state (core/state.hpp): the range (set by the first non-zero sample when not
+    /// given), the histograms per species and of all, the zeros met before the range was known
+    /// and the sample count.
+    template <class V>
+    void visit_state(V&& v) {
+        v("f_max", f_max_);
+        std::uint64_t rows = hist_.size();
+        v("histograms", rows);
+        hist_.resize(rows);
+        for (std::size_t s = 0; s < hist_.size(); ++s) {
+            const std::string row = s + 1 == hist_.size() ? std::string("all") : std::to_string(s);
+            state::visit_nested(v, "histogram/" + row, hist_[s]);
+        }
+        v("zeros", zeros_);
+        v("samples", samples_);
+    }
+    /// After visit_state restored the state: checks it against the Params (bins, a given f_max)
+    /// and re-derives the histograms' bin widths.
+    void after_restore() {
+        if (p_.f_max > 0.0 && f_max_ != p_.f_max)
+            grainflow::detail::fail("{}: the checkpoint's force range is {} N, this run gives f_max = {} N; restart "
+                                    "with the options of the run that wrote it",
+                                    name, f_max_, p_.f_max);
+        for (auto& h : hist_) {
+            if (h.bins() != p_.bins || h.hi() != f_max_)
+                grainflow::detail::fail("{}: the checkpoint holds a histogram of {} bins on [0, {}] N, this run "
+                                        "expects {} bins on [0, {}] N; restart with the options of the run that wrote "
+                                        "it",
+                                        name, h.bins(), h.hi(), p_.bins, f_max_);
+            h.after_restore();
+        }
+        if (!hist_.empty() && !zeros_.empty())
+            grainflow::detail::fail("{}: the checkpoint holds both histograms and zeros waiting for a range: it is "
+                                    "damaged",
+                                    name);
     }
 
 private:

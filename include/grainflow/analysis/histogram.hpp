@@ -106,6 +106,28 @@ public:
         return n == 0 ? 0.0 : s / static_cast<double>(n);
     }
 
+    /// Restart state (core/state.hpp): the range, the bin counts and the tallies. The bin width
+    /// is re-derived from them in `after_restore`.
+    template <class V>
+    void visit_state(V&& v) {
+        v("lo", lo_);
+        v("hi", hi_);
+        v("counts", counts_);
+        v("total", total_);
+        v("underflow", underflow_);
+        v("overflow", overflow_);
+        v("rejected", rejected_);
+    }
+    /// After visit_state restored the state: checks the range and re-derives the bin width (the
+    /// constructor's expression, so it is the same to the bit).
+    void after_restore() {
+        if (!(std::isfinite(lo_) && std::isfinite(hi_) && hi_ > lo_) || counts_.empty())
+            grainflow::detail::fail("the restored histogram has the range [{}, {}] and {} bins: the checkpoint is "
+                                    "damaged",
+                                    lo_, hi_, counts_.size());
+        width_ = (hi_ - lo_) / static_cast<double>(counts_.size());
+    }
+
     /// Columns: bin_lo, bin_hi, bin_centre, count, pdf (units of the value, and 1/units for pdf).
     void write_csv(const std::filesystem::path& path, std::string_view value_name = "value") const {
         detail::CsvFile f(path, fmt::format("{0}_lo,{0}_hi,{0}_centre,count,pdf", value_name));

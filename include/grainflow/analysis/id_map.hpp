@@ -1,6 +1,7 @@
 #pragma once
 // Stable particle identity -> slot of a reference table, independent of the array order.
 #include <grainflow/core/error.hpp>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <span>
@@ -30,6 +31,18 @@ public:
         }
     }
     std::uint32_t operator[](std::uint64_t id) const { return id < slot_.size() ? slot_[id] : none; }
+
+    /// Restart state (core/state.hpp): the table.
+    template <class V>
+    void visit_state(V&& v) {
+        v("slots", slot_);
+    }
+    /// True when every registered slot is below `slots` (a check after restoring).
+    bool slots_below(std::size_t slots) const {
+        for (auto s : slot_)
+            if (s != none && s >= slots) return false;
+        return true;
+    }
 
 private:
     std::vector<std::uint32_t> slot_;

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <string>
 #include <vector>
 
 namespace grainflow::analysis {
@@ -197,6 +198,27 @@ public:
               << ',' << r.occupied_cells << ',' << r.rejected_cells << ',' << r.rejected_share << ',' << r.particles
               << ',' << r.particles_outside << '\n';
         f.close();
+    }
+
+    /// Restart state (core/state.hpp): the recorded results and the reference species (chosen at
+    /// the first evaluation when not given). The cell counters are cleared after every
+    /// evaluation, so they are not state.
+    template <class V>
+    void visit_state(V&& v) {
+        bool chosen = ref_species_.has_value();
+        std::uint32_t ref = ref_species_.value_or(0);
+        v("reference_species_chosen", chosen);
+        v("reference_species", ref);
+        ref_species_ = chosen ? std::optional<std::uint32_t>(ref) : std::nullopt;
+        v("results", results_);
+    }
+    /// After visit_state restored the state: checks the reference species against the Params.
+    void after_restore() {
+        if (params_.reference_species && ref_species_ != params_.reference_species)
+            grainflow::detail::fail("Lacey index: the checkpoint's reference species is {}, this run gives {}; "
+                                    "restart with the options of the run that wrote it",
+                                    ref_species_ ? fmt::format("{}", *ref_species_) : std::string("not chosen"),
+                                    *params_.reference_species);
     }
 
 private:

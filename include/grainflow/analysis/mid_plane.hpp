@@ -153,6 +153,23 @@ public:
         f.close();
     }
 
+    /// Restart state (core/state.hpp): the snapshot rows, their count and the next requested time
+    /// (an index into the sorted Params times). The plane's cells come from the grid and Params.
+    template <class V>
+    void visit_state(V&& v) {
+        v("rows", rows_);
+        v("snapshots", snapshots_);
+        v("next_requested", next_);
+    }
+    /// After visit_state restored the state: checks it against the plane and the requested times.
+    void after_restore() {
+        if (next_ > p_.times.size() || rows_.size() != snapshots_ * cells_.size())
+            grainflow::detail::fail("mid-plane: the checkpoint holds {} rows of {} snapshots, {} of {} requested "
+                                    "times taken, and this plane has {} cells; restart with the grid, plane and times "
+                                    "of the run that wrote it",
+                                    rows_.size(), snapshots_, next_, p_.times.size(), cells_.size());
+    }
+
 private:
     static constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
     Params p_;

@@ -3,6 +3,8 @@
 #include <grainflow/analysis/csv.hpp>
 #include <grainflow/analysis/id_map.hpp>
 #include <grainflow/concepts/analyser.hpp>
+#include <grainflow/core/error.hpp>
+#include <grainflow/core/state.hpp>
 #include <grainflow/particles/particle_set.hpp>
 #include <algorithm>
 #include <cmath>
@@ -80,6 +82,51 @@ public:
         f.close();
     }
 
+    /// Restart state (core/state.hpp): the reference (time, id map, positions and species at t0,
+    /// species count) and every sample, stored as the sample times and one row per sample of
+    /// MSDs and of counts. The per-species sums are scratch, re-sized in `after_restore`.
+    template <class V>
+    void visit_state(V&& v) {
+        v("has_reference", has_reference_);
+        v("reference/time", t0_);
+        state::visit_nested(v, "reference/ids", ids_);
+        v("reference/position", x0_);
+        v("reference/species", species0_);
+        v("species", species_count_);
+        std::vector<double> times;
+        std::vector<std::vector<double>> msd;
+        std::vector<std::vector<std::size_t>> count;
+        for (const auto& s : samples_) {
+            times.push_back(s.time);
+            msd.push_back(s.msd);
+            count.push_back(s.count);
+        }
+        v("sample_times", times);
+        v("sample_msd", msd);
+        v("sample_count", count);
+        // Re-join the samples (a writer gets back what it wrote).
+        if (msd.size() != times.size() || count.size() != times.size())
+            grainflow::detail::fail("mean square displacement: the checkpoint holds {} sample times, {} MSD rows and "
+                                    "{} count rows: it is damaged",
+                                    times.size(), msd.size(), count.size());
+        samples_.resize(times.size());
+        for (std::size_t k = 0; k < times.size(); ++k)
+            samples_[k] = {times[k], std::move(msd[k]), std::move(count[k])};
+    }
+    /// After visit_state restored the state: checks that the reference and the samples fit
+    /// together, and re-sizes the per-species sums.
+    void after_restore() {
+        bool ok = x0_.size() == species0_.size() && ids_.slots_below(x0_.size());
+        for (auto s : species0_) ok = ok && s < species_count_;
+        for (const auto& s : samples_) ok = ok && s.msd.size() == species_count_ && s.count.size() == species_count_;
+        if (!ok)
+            grainflow::detail::fail("mean square displacement: the checkpoint's reference ({} positions, {} species "
+                                    "labels of {} species) and samples do not fit together: it is damaged",
+                                    x0_.size(), species0_.size(), species_count_);
+        sum_.assign(species_count_, 0.0);
+        n_.assign(species_count_, 0);
+    }
+
 private:
     bool has_reference_ = false;
     double t0_ = 0.0;
@@ -127,6 +174,24 @@ public:
                 f << times_[t] << ',' << chosen_[k] << ',' << x.x() << ',' << x.y() << ',' << x.z() << '\n';
             }
         f.close();
+    }
+
+    /// Restart state (core/state.hpp): the sample times and the path of every chosen id. The
+    /// ids are given at construction.
+    template <class V>
+    void visit_state(V&& v) {
+        v("times", times_);
+        v("paths", paths_);
+    }
+    /// After visit_state restored the state: checks the paths against the chosen ids and the
+    /// sample times.
+    void after_restore() {
+        bool ok = paths_.size() == chosen_.size();
+        for (const auto& path : paths_) ok = ok && path.size() == times_.size();
+        if (!ok)
+            grainflow::detail::fail("trajectories: the checkpoint holds {} paths for {} sample times, this run "
+                                    "follows {} ids; restart with the ids of the run that wrote it",
+                                    paths_.size(), times_.size(), chosen_.size());
     }
 
 private:

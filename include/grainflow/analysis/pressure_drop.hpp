@@ -108,6 +108,22 @@ public:
         f.close();
     }
 
+    /// Restart state (core/state.hpp): the recorded series (times, dP, bed heights); the window
+    /// statistics are computed from it.
+    template <class V>
+    void visit_state(V&& v) {
+        v("times", times_);
+        v("pressure_drop", dp_);
+        v("bed_height", height_);
+    }
+    /// After visit_state restored the state: checks that the series pair up.
+    void after_restore() {
+        if (dp_.size() != times_.size() || height_.size() != times_.size())
+            grainflow::detail::fail("pressure drop: the checkpoint holds {} times, {} pressure drops and {} bed "
+                                    "heights: it is damaged",
+                                    times_.size(), dp_.size(), height_.size());
+    }
+
 private:
     bool in_window(double t) const { return t >= p_.t_start - 1e-12 && t <= p_.t_end + 1e-12; }
 

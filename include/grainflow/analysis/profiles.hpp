@@ -88,6 +88,20 @@ public:
         f.close();
     }
 
+    /// Restart state (core/state.hpp): the running moments of every bin and the sample count.
+    template <class V>
+    void visit_state(V&& v) {
+        v("bins", bins_);
+        v("samples", samples_);
+    }
+    /// After visit_state restored the state: checks the bin count against the Params.
+    void after_restore() {
+        if (bins_.size() != p_.bins)
+            grainflow::detail::fail("radial profile: the checkpoint holds {} bins, this run has {}; restart with the "
+                                    "options of the run that wrote it",
+                                    bins_.size(), p_.bins);
+    }
+
 private:
     Params p_;
     std::vector<detail::RunningMoments> bins_;
@@ -151,6 +165,20 @@ public:
             f << p_.z_min + k * w << ',' << p_.z_min + (k + 1) * w << ',' << bin_centre(k) << ',' << count(k) << ','
               << mean_axial_velocity(k) << ',' << rms_fluctuation(k) << '\n';
         f.close();
+    }
+
+    /// Restart state (core/state.hpp): the running moments of every bin and the sample count.
+    template <class V>
+    void visit_state(V&& v) {
+        v("bins", bins_);
+        v("samples", samples_);
+    }
+    /// After visit_state restored the state: checks the bin count against the Params.
+    void after_restore() {
+        if (bins_.size() != p_.bins)
+            grainflow::detail::fail("axial profile: the checkpoint holds {} bins, this run has {}; restart with the "
+                                    "options of the run that wrote it",
+                                    bins_.size(), p_.bins);
     }
 
 private:

@@ -100,6 +100,13 @@ public:
         f.close();
     }
 
+    /// Restart state (core/state.hpp): the (Us, dP) points added so far (a sweep adds one per
+    /// velocity step); the result is computed from them.
+    template <class V>
+    void visit_state(V&& v) {
+        v("points", points_);
+    }
+
 private:
     // Least-squares line y = a x + b over [first, last); through the origin when `origin`,
     // horizontal when `flat`. Returns (a, b, squared residual).
