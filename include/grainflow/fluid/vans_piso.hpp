@@ -48,6 +48,11 @@ struct PisoSettings {
     double courant_warning = 0.5;  ///< above this a step warns once (stderr) and flags its statistics
     double courant_limit = 1.0;    ///< above this a step throws run_error; set to infinity to allow
     bool momentum_predictor = true;
+    /// The viscous term in full, div(af tau) with tau = mu (grad u + grad u^T) - 2/3 mu div(u) I:
+    /// div(af mu grad u) implicit, the rest, div(af mu ((grad u)^T - 2/3 div(u) I)), an explicit
+    /// source from the velocity at the start of the step. false: div(af mu grad u) only (both parts
+    /// vanish for uniform af and div(u) = 0; the switch is there to compare).
+    bool full_viscous_stress = true;
 
     void validate() const {
         require_in_range("PISO inlet velocity", inlet_velocity, -1e3, 1e3, false, "Give Us in m/s");
@@ -69,11 +74,13 @@ struct PisoSettings {
 /// Volume-averaged incompressible Navier-Stokes ("model A") on a staggered cut-cell grid, PISO.
 ///
 ///   d af/dt + div(af u) = 0
-///   rho (d(af u)/dt + div(af u u)) = -af grad p + div(af mu grad u) - K (u - v_p)
+///   rho (d(af u)/dt + div(af u u)) = -af grad p + div(af tau) - K (u - v_p)
+///   tau = mu (grad u + grad u^T) - 2/3 mu div(u) I
 ///
 /// Finite volumes: pressure, af, K and the source in the cells; each velocity component on its
 /// faces with its own (staggered) control volume. Implicit Euler in time, upwind convection with
-/// the fluxes of the previous step, central diffusion, no-slip on the cut wall through a wall
+/// the fluxes of the previous step, central diffusion div(af mu grad u) implicit and the rest of
+/// div(af tau) explicit (PisoSettings::full_viscous_stress), no-slip on the cut wall through a wall
 /// conductance. The coupling writes fields().void_fraction, exchange_coefficient and
 /// exchange_source, then calls step(dt). See docs (fluid theory) for the discretisation.
 template <concepts::LinearSolver PressureSolver = solvers::Multigrid>
@@ -87,6 +94,7 @@ public:
         psys_.resize(grid_.nx(), grid_.ny(), grid_.nz());
         for (Index c = 0; c < grid_.size(); ++c) psys_.active[c] = grid_.is_open(c);
         rhs_.assign(static_cast<std::size_t>(grid_.size()), 0.0);
+        strain_.assign(static_cast<std::size_t>(grid_.size()), {0.0, 0.0, 0.0});
         par_ = grid_.size() >= 30000;
         set_inlet_velocity(settings_.inlet_velocity);
     }
@@ -153,6 +161,10 @@ public:
             return s;
         };
         for (int d = 0; d < 3; ++d) node_coefficients(d);
+        if (settings_.full_viscous_stress) {
+            cell_strain();
+            for (int d = 0; d < 3; ++d) explicit_stress(d);
+        }
         for (int d = 0; d < 3; ++d) assemble(d, dt);
         stats_.assemble_seconds = lap();
         if (settings_.momentum_predictor) predictor();
@@ -315,6 +327,23 @@ public:
                     out[static_cast<std::size_t>(grid_.index(i, j, k))] = g;
                 }
     }
+    /// The explicit part of the viscous term on the nodes of component `axis` (0 x, 1 y, 2 z; node
+    /// (i, j, k) at grid().face_index(axis, i, j, k)) per unit open control volume (N/m^3): row
+    /// `axis` of div(af mu ((grad u)^T - 2/3 div(u) I)), from the velocity at the start of the
+    /// last step. Zero off the unknown nodes, on the outlet nodes, and with full_viscous_stress off.
+    void explicit_viscous_source(int axis, std::vector<double>& out) const {
+        const auto& c = comp_[axis];
+        const CutLattice& L = *c.lattice;
+        const double vol = grid_.cell_volume();
+        out.assign(c.stress.size(), 0.0);
+        for (int k = 0; k < c.nz; ++k)
+            for (int j = 0; j < c.ny; ++j)
+                for (int i = 0; i < c.nx; ++i) {
+                    const Index n = c.node(i, j, k);
+                    const double vn = L.area[L.node(i, j)] * vol;
+                    if (c.stress[n] != 0.0 && vn > 0.0) out[static_cast<std::size_t>(n)] = c.stress[n] / vn;
+                }
+    }
     /// Net outflow + V d af/dt of every cell (m^3/s) with the current fluxes, for checks.
     double cell_imbalance(Index c, double dt) const {
         const auto [i, j, k] = grid_.ijk(c);
@@ -339,6 +368,8 @@ private:
         /// Per 2-D node and control-volume face (-x, +x, -y, +y, -z, +z): open area / node distance
         /// (m); times mu af it is the diffusion coefficient. The column is z-invariant, so 2-D.
         std::vector<double> geo;
+        std::vector<double> cv_area;  ///< per 2-D node and control-volume face as geo: open area (m^2)
+        std::vector<double> stress;   ///< explicit viscous force on the control volume (N), scratch of the step
         Index node(int i, int j, int k) const { return i + static_cast<Index>(nx) * (j + static_cast<Index>(ny) * k); }
     };
 
@@ -350,6 +381,8 @@ private:
     std::array<Component, 3> comp_;
     StencilSystem psys_;
     std::vector<double> rhs_;
+    /// Cell-centred (du/dx, dv/dy, dw/dz) at the start of the step, scratch of the explicit stress.
+    std::vector<std::array<double, 3>> strain_;
     StepStats stats_;
     double time_ = 0.0;
     long steps_ = 0;
@@ -371,7 +404,7 @@ private:
         c.state.assign(n, inactive);
         c.face_open.assign(static_cast<std::size_t>(c.nx) * c.ny, 0.0);
         for (auto* v : {&c.ap, &c.b, &c.aw, &c.ae, &c.as, &c.an, &c.ab, &c.at, &c.pf, &c.afn, &c.afo, &c.old, &c.hbya,
-                        &c.gradp})
+                        &c.gradp, &c.stress})
             v->assign(n, 0.0);
         for (int j = 0; j < c.ny; ++j)
             for (int i = 0; i < c.nx; ++i) c.face_open[i + static_cast<std::size_t>(c.nx) * j] = grid_.face_fraction(d, i, j);
@@ -381,6 +414,7 @@ private:
         const double h[3] = {grid_.dx(), grid_.dy(), grid_.dz()};
         const double area[3] = {h[1] * h[2], h[0] * h[2], h[0] * h[1]};
         c.geo.assign(static_cast<std::size_t>(6) * c.nx * c.ny, 0.0);
+        c.cv_area.assign(c.geo.size(), 0.0);
         for (int j = 0; j < c.ny; ++j)
             for (int i = 0; i < c.nx; ++i) {
                 const Index l2 = L.node(i, j);
@@ -397,6 +431,7 @@ private:
                             dist = std::max(0.25 * h[a], std::abs(cen[L.node(ni, nj)] - cen[l2]));
                         }
                         c.geo[6 * l2 + 2 * a + side] = fr * area[a] / dist;
+                        c.cv_area[6 * l2 + 2 * a + side] = fr * area[a];
                     }
             }
         for (int k = 0; k < c.nz; ++k)
@@ -522,6 +557,119 @@ private:
                 }
     }
 
+    /// Cell-centred (du/dx, dv/dy, dw/dz) of the current velocity, the Gauss averages over the open
+    /// cell: (open area x u) on the high face minus the low face, over the open volume. The wall
+    /// part of the surface integral is zero (no-slip), so in a cut cell this is still the exact
+    /// mean derivative of the face values, and the sum is the divergence the pressure equation sees
+    /// (for uniform af).
+    void cell_strain() {
+        const int nx = grid_.nx(), ny = grid_.ny(), nz = grid_.nz();
+        const CutLattice& L = grid_.cell_lattice();
+        const double hx = grid_.dx(), hy = grid_.dy(), hz = grid_.dz();
+#pragma omp parallel for schedule(static) if (par_)
+        for (int k = 0; k < nz; ++k)
+            for (int j = 0; j < ny; ++j)
+                for (int i = 0; i < nx; ++i) {
+                    const Index id = grid_.index(i, j, k);
+                    const Index l2 = L.node(i, j);
+                    const double th = L.area[l2];
+                    auto& s = strain_[static_cast<std::size_t>(id)];
+                    if (th <= 0.0) {
+                        s = {0.0, 0.0, 0.0};
+                        continue;
+                    }
+                    s[0] = (L.face_x[L.fx(i + 1, j)] * f_.u[grid_.face_index(0, i + 1, j, k)] -
+                            L.face_x[L.fx(i, j)] * f_.u[grid_.face_index(0, i, j, k)]) /
+                           (th * hx);
+                    s[1] = (L.face_y[L.fy(i, j + 1)] * f_.v[grid_.face_index(1, i, j + 1, k)] -
+                            L.face_y[L.fy(i, j)] * f_.v[grid_.face_index(1, i, j, k)]) /
+                           (th * hy);
+                    s[2] = (f_.w[grid_.face_index(2, i, j, k + 1)] - f_.w[grid_.face_index(2, i, j, k)]) / hz;
+                }
+    }
+
+    /// Explicit viscous force of component d on each node's control volume (N): row d of
+    /// div(af mu ((grad u)^T - 2/3 div(u) I)) integrated over the open volume, i.e. the flux of
+    ///   R = af mu (du/dx_d, dv/dx_d, dw/dx_d) - 2/3 af mu div(u) e_d,
+    /// through the control volume's faces with their open areas and the face af of the
+    /// diffusion term (so tau stays symmetric face by face). On the two faces normal to d (cell
+    /// centres) R_d uses the cell's strain and divergence (cell_strain); on the other faces (cell
+    /// edges) R_a = af mu du_a/dx_d is the central difference along d of the two a-nodes of that
+    /// edge. The velocity is the start-of-step one (deferred, as OpenFOAM's CFDEM solvers do).
+    ///
+    /// Boundaries. A closed face carries nothing: on a no-slip wall grad u = n (du/dn)^T, so the
+    /// wall flux of R is (1/3) af mu n_d div(u): zero on the box walls and, for the z row, on the
+    /// cylinder, neglected for the x and y rows on the cut wall. A closed node counts as the wall's
+    /// zero velocity at the node (first order at the cut wall, like the wall shear). The inlet and
+    /// outlet planes hold w nodes, so dw/dx_d there comes from the boundary values; the outlet
+    /// nodes (half volumes, zero-gradient outflow) get no explicit source.
+    void explicit_stress(int d) {
+        auto& c = comp_[d];
+        const CutLattice& L = *c.lattice;
+        const double inv_hd = 1.0 / grid_.spacing(d);
+        const double mu = fluid_.viscosity;
+        const int gnz = grid_.nz();
+        const Index stride[3] = {1, c.nx, static_cast<Index>(c.nx) * c.ny};
+        const Index cell_step = d == 0 ? 1 : d == 1 ? grid_.nx() : grid_.layer_size();  // cell cm = cp - cell_step
+        // The two other components, the edge terms: their velocity (closed nodes hold zero, as
+        // velocity_at relies on), their node strides along a and along d.
+        const int other[2] = {(d + 1) % 3, (d + 2) % 3};
+        const double* va[2];
+        Index sa[2], sd[2];
+        for (int e = 0; e < 2; ++e) {
+            const auto& ca = comp_[other[e]];
+            const Index st[3] = {1, ca.nx, static_cast<Index>(ca.nx) * ca.ny};
+            va[e] = f_.velocity(other[e]).data();
+            sa[e] = st[other[e]];
+            sd[e] = st[d];
+        }
+#pragma omp parallel for schedule(static) if (par_)
+        for (int k = 0; k < c.nz; ++k)
+            for (int j = 0; j < c.ny; ++j)
+                for (int i = 0; i < c.nx; ++i) {
+                    const Index n = c.node(i, j, k);
+                    if (c.state[n] != unknown || (d == 2 && k == gnz)) {
+                        c.stress[n] = 0.0;
+                        continue;
+                    }
+                    const Index l2 = L.node(i, j);
+                    const double afn = c.afn[n];
+                    const double* area = &c.cv_area[6 * l2];
+                    // af on the control-volume face (a, side), as the diffusion term takes it. An open
+                    // lateral face always has its neighbour; in z the inlet and outlet planes have none.
+                    auto face_af = [&](int a, int side) {
+                        const bool in_range = a != 2 || (side ? k + 1 < c.nz : k > 0);
+                        const Index nb = n + (side ? stride[a] : -stride[a]);
+                        return in_range && c.state[nb] != inactive ? 0.5 * (afn + c.afn[nb]) : afn;
+                    };
+                    double sum = 0.0, edges = 0.0;
+                    // Faces normal to d, at the centres of the node's two cells (both open).
+                    const Index cp = grid_.index(i, j, k), cm = cp - cell_step;
+                    for (int side = 0; side < 2; ++side) {
+                        const double open = area[2 * d + side];
+                        if (open <= 0.0) continue;
+                        const auto& s = strain_[static_cast<std::size_t>(side ? cp : cm)];
+                        const double r = s[d] - (2.0 / 3.0) * (s[0] + s[1] + s[2]);
+                        sum += (side ? open : -open) * face_af(d, side) * r;
+                    }
+                    // Faces normal to a != d, on the cell edges: du_a/dx_d from the two a-nodes of
+                    // the edge (the low one is the a-node of index (i, j, k)).
+                    for (int e = 0; e < 2; ++e) {
+                        const int a = other[e];
+                        const auto& ca = comp_[a];
+                        const Index m = ca.node(i, j, k);
+                        const double* u = va[e];
+                        for (int side = 0; side < 2; ++side) {
+                            const double open = area[2 * a + side];
+                            if (open <= 0.0) continue;
+                            const Index q = side ? m + sa[e] : m;
+                            edges += (side ? open : -open) * face_af(a, side) * (u[q] - u[q - sd[e]]);
+                        }
+                    }
+                    c.stress[n] = mu * (sum + edges * inv_hd);
+                }
+    }
+
     /// Momentum coefficients of component d (without the pressure force).
     void assemble(int d, double dt) {
         auto& c = comp_[d];
@@ -616,7 +764,7 @@ private:
                         sn = f_.exchange_source[cc][d];
                     }
                     ap += kn * vn;
-                    bb += sn * vn;
+                    bb += sn * vn + c.stress[n];
                     c.ap[n] = ap;
                     c.b[n] = bb;
                 }
