@@ -15,6 +15,9 @@
 #include <grainflow/correlations/fluidization.hpp>
 #include <grainflow/correlations/sauter.hpp>
 #include <grainflow/coupling/cfd_dem.hpp>
+#include <grainflow/coupling/health.hpp>
+#include <grainflow/core/state.hpp>
+#include <grainflow/io/checkpoint.hpp>
 #include <grainflow/dem/packing.hpp>
 #include <grainflow/coupling/drag/di_felice.hpp>
 #include <grainflow/coupling/drag/ergun_wen_yu.hpp>
@@ -60,6 +63,9 @@ struct RunSpec {
     std::filesystem::path out;
     std::string program;
     double d_small = 3e-3, d_large = 4e-3;
+    double checkpoint_every = 1.0;  ///< simulated seconds between checkpoints; 0: none
+    std::filesystem::path restart;  ///< the checkpoint to continue from (empty: a new run)
+    std::string arguments;          ///< the given options, one `--name=value` per line
     AnalysisSpec analysis;
 };
 
@@ -97,6 +103,43 @@ struct RunAnalysers {
     std::optional<analysis::MidPlane> mid_plane;
     std::vector<double> coordination_times;
     double wall_seconds = 0.0;
+
+    /// Restart state: every analyser's accumulators (their parameters come from the options).
+    template <class V>
+    void visit_state(V&& v) {
+        for (auto& l : lacey) state::visit_nested(v, "lacey_" + cell_tag(l.params().cell), l);
+        state::visit_nested(v, "msd", msd);
+        state::visit_nested(v, "coordination", coordination);
+        v("coordination_times", coordination_times);
+        auto optional = [&](const char* name, auto& a) {
+            if (a) state::visit_nested(v, name, *a);
+        };
+        optional("trajectories", trajectories);
+        optional("radial_profile", radial);
+        optional("axial_profile", axial);
+        optional("contact_force_pdf", contact_pdf);
+        optional("drag_force_pdf", drag_pdf);
+        optional("fluid_velocity_fluctuation", fluctuation);
+        optional("mid_plane", mid_plane);
+    }
+    void after_restore() {
+        auto check = [](auto& a) {
+            if constexpr (requires { a.after_restore(); }) a.after_restore();
+        };
+        for (auto& l : lacey) check(l);
+        check(msd);
+        check(coordination);
+        auto optional = [&](auto& a) {
+            if (a) check(*a);
+        };
+        optional(trajectories);
+        optional(radial);
+        optional(axial);
+        optional(contact_pdf);
+        optional(drag_pdf);
+        optional(fluctuation);
+        optional(mid_plane);
+    }
 
     void write(const std::filesystem::path& dir) const {
         for (const auto& l : lacey) l.write_csv(dir / fmt::format("lacey_{}.csv", cell_tag(l.params().cell)));
@@ -144,19 +187,61 @@ double finite_mean(const std::vector<double>& v) {
 /// summary.set for a value that may be undefined (NaN): written as -1 with a note in the docs.
 void set_or_undefined(io::SummaryJson& summary, std::string_view key, double v) { summary.set(key, std::isfinite(v) ? v : -1.0); }
 
+/// What a run carries beyond the model and its analysers, for checkpoints: the values resolved
+/// at its start (so a continued run keeps its averaging window, its followed particles and its
+/// reference for lost particles) and the arguments it was started with.
+struct ProgramState {
+    std::string arguments;  ///< the run's given options, one `--name=value` per line
+    double average_from = 0.0;
+    double bed_height_initial = 0.0;
+    std::uint64_t particles_initial = 0;
+    double mass_initial = 0.0;
+    std::vector<std::uint64_t> trajectory_ids;
+    std::vector<double> mid_plane_times;
+
+    template <class V>
+    void visit_state(V&& v) {
+        v("arguments", arguments);
+        v("average_from", average_from);
+        v("bed_height_initial", bed_height_initial);
+        v("particles_initial", particles_initial);
+        v("mass_initial", mass_initial);
+        v("trajectory_ids", trajectory_ids);
+        v("mid_plane_times", mid_plane_times);
+    }
+};
+
+/// The particles and the program state of a checkpoint, read before the model is built from them.
+std::pair<particles::ParticleSet, ProgramState> read_checkpoint_start(const std::filesystem::path& path) {
+    particles::ParticleSet bed;
+    ProgramState ps;
+    io::read_checkpoint(path, [&](io::StateReader& r) {
+        state::visit_nested(r, "program", ps);
+        bed.for_each_field([&](const char* name, auto& field) { r(std::string("model/dem/particles/") + name, field); });
+    });
+    return {std::move(bed), std::move(ps)};
+}
+
 template <class Drag, class Scheme>
 int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme scheme) {
     using Model = coupling::CfdDem<fluid::VansPiso<>, dem::HertzMindlin, dem::rolling::ConstantTorque, Drag, Scheme>;
     using clock = std::chrono::steady_clock;
     const auto wall_start = clock::now();
+    const bool restart = !spec.restart.empty();
+    ProgramState ps;
+    if (restart) {
+        std::tie(bed, ps) = read_checkpoint_start(spec.restart);
+    } else {
+        ps.arguments = spec.arguments;
+        ps.particles_initial = bed.size();
+        ps.mass_initial = bed.total_mass();
+    }
     std::uint32_t nspecies = 1;
     for (auto s : bed.species) nspecies = std::max(nspecies, s + 1);
     particles::SpeciesTable species(std::vector<particles::Material>(nspecies, spec.material), spec.material);
     dem::DemSettings ds;
     ds.time_step = spec.dt_dem;
     ds.threads = spec.threads;
-    const std::size_t n0 = bed.size();
-    const double mass0 = bed.total_mass();
     // The small and the large species: those of the smallest and the largest particle.
     std::uint32_t small_species = 0, large_species = 0;
     if (!bed.empty()) {
@@ -164,6 +249,8 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
         small_species = bed.species[static_cast<std::size_t>(lo - bed.radius.begin())];
         large_species = bed.species[static_cast<std::size_t>(hi - bed.radius.begin())];
     }
+    if (!restart)
+        ps.trajectory_ids = spec.analysis.trajectory_ids.empty() ? default_trajectory_ids(bed) : spec.analysis.trajectory_ids;
     dem::DemSolver<> dem(std::move(bed), species, spec.column, ds);
     Model model(std::move(dem), fluid::Grid(spec.column, spec.cells), spec.medium, {spec.us, spec.coupling_interval},
                 {}, drag, scheme);
@@ -197,7 +284,12 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
         fmt::print("  {}\n", correlations::dimensionless_groups(spec.medium, rho_p, d32, 0.5 * spec.umf, 3.0 * spec.umf).describe());
     }
 
-    const double average_from = spec.average_from >= 0 ? spec.average_from : 0.5 * spec.end_time;
+    if (!restart) {
+        ps.average_from = spec.average_from >= 0 ? spec.average_from : 0.5 * spec.end_time;
+        ps.mid_plane_times = spec.analysis.mid_plane_times;
+        if (ps.mid_plane_times.empty()) ps.mid_plane_times = {ps.average_from, spec.end_time};
+    }
+    const double average_from = ps.average_from;
     const auto& as = spec.analysis;
     const fluid::Grid& grid = model.fluid().grid();
 
@@ -208,7 +300,7 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
             an.lacey.emplace_back(spec.column, analysis::LaceyMixingIndex::Params{c, as.lacey_min_particles, large_species});
             if (std::abs(c - 0.0075) < 1e-9) an.lacey_headline = an.lacey.size() - 1;
         }
-        an.trajectories.emplace(as.trajectory_ids.empty() ? default_trajectory_ids(p) : as.trajectory_ids);
+        an.trajectories.emplace(ps.trajectory_ids);
         const double r_max = spec.column.is_cylinder() ? spec.column.radius()
                                                        : 0.5 * std::min(spec.column.width_x(), spec.column.width_y());
         an.radial.emplace(analysis::RadialProfile::Params{.r_max = r_max, .bins = 10, .t_start = average_from});
@@ -219,9 +311,7 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
         an.contact_pdf.emplace(analysis::ContactForcePdf::Params{.bins = as.pdf_bins, .t_start = average_from, .gravity = g});
         an.drag_pdf.emplace(analysis::DragForcePdf::Params{.bins = as.pdf_bins, .t_start = average_from, .gravity = g});
         an.fluctuation.emplace(grid, analysis::FluidVelocityFluctuation::Params{.t_start = average_from, .interval = as.every});
-        std::vector<double> mid_times = as.mid_plane_times;
-        if (mid_times.empty()) mid_times = {average_from, spec.end_time};
-        an.mid_plane.emplace(grid, analysis::MidPlane::Params{mid_times, {}});
+        an.mid_plane.emplace(grid, analysis::MidPlane::Params{ps.mid_plane_times, {}});
     }
     // Sample every analyser at `t` (one coupling step has just ended, or t = 0).
     auto analyse = [&](double t) {
@@ -241,6 +331,39 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
         an.wall_seconds += std::chrono::duration<double>(clock::now() - t0).count();
     };
 
+    analysis::PressureDrop pressure({.t_start = average_from});
+    analysis::BedHeight bed_height({.threshold = as.bed_threshold});
+    std::vector<double> profile, z, row;
+    coupling::RunHealth health;
+
+    // Everything a continued run needs, written to a temporary and renamed (never a half file).
+    auto write_checkpoint = [&](const std::filesystem::path& path) {
+        io::write_checkpoint(path, [&](io::StateWriter& w) {
+            state::visit_nested(w, "model", model);
+            state::visit_nested(w, "analysis", an);
+            state::visit_nested(w, "pressure_drop", pressure);
+            state::visit_nested(w, "bed_height", bed_height);
+            state::visit_nested(w, "program", ps);
+        });
+    };
+    if (restart) {
+        io::read_checkpoint(spec.restart, [&](io::StateReader& r) {
+            state::visit_nested(r, "model", model);
+            state::visit_nested(r, "analysis", an);
+            state::visit_nested(r, "pressure_drop", pressure);
+            state::visit_nested(r, "bed_height", bed_height);
+        });
+        model.after_restore();
+        an.after_restore();
+        fmt::print("  continuing from {} at t = {:.6g} s (coupling step {})\n", spec.restart.string(), model.time(),
+                   model.coupling_steps());
+    }
+    const auto steps = static_cast<std::uint64_t>(std::llround(spec.end_time / model.cfd_time_step()));
+    if (restart && model.coupling_steps() >= steps)
+        grainflow::detail::fail("--end-time {} s is not after the time of the checkpoint {} ({:.6g} s): give a later "
+                                "end time to continue the run",
+                                spec.end_time, spec.restart.string(), model.time());
+
     std::filesystem::create_directories(spec.out);
     std::vector<std::string> columns{"time", "bed_height", "pressure_drop", "max_courant", "max_overlap_ratio",
                                      "pressure_iterations"};
@@ -248,25 +371,54 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
         for (const auto& l : an.lacey) columns.push_back("lacey_index_" + cell_tag(l.params().cell));
         columns.insert(columns.end(), {"msd_small_m2", "msd_large_m2", "coordination_mean"});
     }
-    io::CsvSeries timeseries(spec.out / "timeseries.csv", columns);
-    io::ParticleSeries particle_out(spec.out / "particles");
-    io::GridSeries fluid_out(spec.out / "fluid", fluid::grid_spec(model.fluid().grid()));
-    particle_out.write(model.time(), p);
-    fluid::write_fields(fluid_out, model.fluid());
-    if (as.enabled) analyse(0.0);
-
-    analysis::PressureDrop pressure({.t_start = average_from});
-    analysis::BedHeight bed_height({.threshold = as.bed_threshold});
-    std::vector<double> profile, z, row;
-    const double height0 = bed_height_of(p, spec.column, as.bed_threshold, profile, z);
-    bed_height.sample(0.0, z, profile);
-    const auto steps = static_cast<std::uint64_t>(std::llround(spec.end_time / model.cfd_time_step()));
+    // A continued run appends to the series of the run it continues, dropping what that run wrote
+    // after its checkpoint, so its files equal those of a run that went straight through.
+    const auto mode = restart ? io::SeriesMode::append : io::SeriesMode::create;
+    const double resume_time = restart ? model.time() : std::numeric_limits<double>::infinity();
+    io::CsvSeries timeseries(spec.out / "timeseries.csv", columns, mode, resume_time);
+    io::ParticleSeries particle_out(spec.out / "particles", mode, resume_time);
+    io::GridSeries fluid_out(spec.out / "fluid", fluid::grid_spec(model.fluid().grid()), mode, resume_time);
+    if (!restart) {
+        particle_out.write(model.time(), p);
+        fluid::write_fields(fluid_out, model.fluid());
+        if (as.enabled) analyse(0.0);
+        ps.bed_height_initial = bed_height_of(p, spec.column, as.bed_threshold, profile, z);
+        bed_height.sample(0.0, z, profile);
+    }
+    const double height0 = ps.bed_height_initial;
+    const auto n0 = static_cast<std::size_t>(ps.particles_initial);
+    const double mass0 = ps.mass_initial;
     const auto write_stride = std::max<std::uint64_t>(1, std::llround(spec.write_every / model.cfd_time_step()));
     const auto sample_stride = std::max<std::uint64_t>(1, std::llround(as.every / model.cfd_time_step()));
+    const auto checkpoint_stride =
+        spec.checkpoint_every > 0 ? std::max<std::uint64_t>(1, std::llround(spec.checkpoint_every / model.cfd_time_step())) : 0;
+    const auto checkpoint_path = spec.out / "checkpoint.h5";
+    double last_checkpoint_time = restart ? model.time() : -1.0;
+    const double start_time = model.time();
     auto last_progress = wall_start;
     double bed_wall = 0.0;
-    for (std::uint64_t s = 1; s <= steps; ++s) {
-        model.step();
+    for (std::uint64_t s = model.coupling_steps() + 1; s <= steps; ++s) {
+        try {
+            model.step();
+            health.check(model);
+        } catch (const run_error& e) {
+            // Stop with the state as it is, for inspection; checkpoint.h5 stays the last good one.
+            const auto stop_path = spec.out / "checkpoint_at_stop.h5";
+            std::string saved;
+            try {
+                write_checkpoint(stop_path);
+                saved = fmt::format(" The state at the stop is in {}.", stop_path.string());
+            } catch (const std::exception& w) {
+                saved = fmt::format(" (The state at the stop could not be written: {}.)", w.what());
+            }
+            const std::string last =
+                last_checkpoint_time >= 0
+                    ? fmt::format(" The last good checkpoint is {} (t = {:.6g} s); --restart continues from it with the "
+                                  "same options (a changed option needs a new run).",
+                                  checkpoint_path.string(), last_checkpoint_time)
+                    : std::string(" No checkpoint was written before the stop (--checkpoint-every).");
+            throw run_error(fmt::format("{} stopped at t = {:.6g} s: {}.{}{}", spec.program, model.time(), e.what(), saved, last));
+        }
         const double t = model.time();
         const auto tb = clock::now();
         const double height = bed_height_of(p, spec.column, as.bed_threshold, profile, z);
@@ -276,8 +428,7 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
             bed_height.sample(t, z, profile);
             if (as.enabled) analyse(t);
             const auto& fs = model.fluid().last_stats();
-            row = {t, height, dp, fs.max_courant, model.dem().max_overlap_ratio(),
-                   static_cast<double>(fs.pressure_iterations)};
+            row = {t, height, dp, fs.max_courant, health.last().overlap.ratio, static_cast<double>(fs.pressure_iterations)};
             if (as.enabled) {
                 for (const auto& l : an.lacey) row.push_back(l.results().back().index);
                 const auto& m = an.msd.samples().back().msd;
@@ -300,10 +451,14 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
                 an.wall_seconds += std::chrono::duration<double>(clock::now() - tw).count();
             }
         }
+        if (checkpoint_stride > 0 && (s % checkpoint_stride == 0 || s == steps)) {
+            write_checkpoint(checkpoint_path);
+            last_checkpoint_time = t;
+        }
         const auto now = clock::now();
         const double wall = std::chrono::duration<double>(now - wall_start).count();
         if (std::chrono::duration<double>(now - last_progress).count() >= spec.progress_every || s == steps) {
-            const double rate = t / wall * 3600.0;
+            const double rate = (t - start_time) / wall * 3600.0;
             fmt::print("  t = {:.4f} s of {:.4g} | wall {:.0f} s | ETA {:.0f} s | {:.3g} simulated s per wall hour | "
                        "dP {:.1f} Pa, H {:.4f} m\n",
                        t, spec.end_time, wall, (spec.end_time - t) / std::max(rate, 1e-30) * 3600.0, rate, dp, height);
@@ -441,42 +596,95 @@ std::array<int, 3> default_cells(const geometry::Column& c) {
 
 }  // namespace
 
+/// The options of water_bed and air_bed.
+app::Options make_options(const char* name, const media::Fluid& default_medium) {
+    app::Options opt{name, fmt::format("Fluidizes a settled layered binary bed in {}.", default_medium.name)};
+    add_bed_options(opt);
+    opt.add_string("packing", "", "settled packing CSV (x,y,z,radius[,species]); empty: settle the bed first");
+    opt.add_double("us-over-umf", 3.0, "superficial velocity as a multiple of the Wen-Yu Umf of the small particles",
+                   {.min = 0.0, .max = 1000.0});
+    opt.add_double("us", 0.0, "superficial velocity [m/s]; overrides --us-over-umf when given", {.min = 0.0, .max = 100.0});
+    opt.add_double("end-time", 0.5, "simulated time of the fluidization [s]", {.min = 0.0, .min_open = true, .max = 1e4});
+    opt.add_double("dt-dem", 5e-6, "DEM time step [s]", {.min = 0.0, .min_open = true, .max = 1e-3});
+    opt.add_int("coupling-interval", 40, "DEM steps per CFD step", {.min = 1, .max = 100000});
+    opt.add_int_list("cells", {}, "fluid cells NX,NY,NZ (default: the paper's medium-grid spacing)", {.min = 3, .max = 100000}, 3);
+    opt.add_choice("drag", "difelice", {"difelice", "ergun-wen-yu"}, "drag closure");
+    opt.add_choice("void-fraction", "divided", {"divided", "centre"}, "void-fraction scheme");
+    opt.add_double("rho-f", default_medium.density, "fluid density [kg/m3]", {.min = 0.0, .min_open = true, .max = 3e4});
+    opt.add_double("mu-f", default_medium.viscosity, "fluid dynamic viscosity [Pa s]", {.min = 0.0, .min_open = true, .max = 100.0});
+    opt.add_int("threads", 0, "OpenMP threads (0: all cores)", {.min = 0, .max = 1024});
+    opt.add_double("write-every", 0.1, "simulated time between particle and fluid snapshots [s]", {.min = 0.0, .min_open = true});
+    opt.add_double("average-from", -1.0, "start of the averaging window [s] (default: half the end time)", {.min = -1.0});
+    opt.add_double("progress-every", 10.0, "wall seconds between progress lines", {.min = 0.0});
+    opt.add_string("out", fmt::format("results/{}", name), "output directory");
+    opt.add_flag("no-analyse", "switch every analyser off (bed height and pressure drop are still measured)");
+    opt.add_double("analyse-every", 0.01, "simulated time between analyser samples and timeseries.csv rows [s]",
+                   {.min = 0.0, .min_open = true, .max = 1e4});
+    opt.add_double_list("lacey-cells", {0.005, 0.0075, 0.01}, "Lacey sampling cell edges [m], one lacey_<size>.csv each",
+                        {.min = 1e-4, .max = 1.0});
+    opt.add_int("lacey-min-particles", 3, "Lacey: cells with fewer particles are rejected", {.min = 1, .max = 100000});
+    opt.add_int_list("trajectory-ids", {}, "particle ids to follow (default: two per species, at the quartiles of height)",
+                     {.min = 0});
+    opt.add_double_list("mid-plane-times", {}, "times of the mid-plane snapshots [s] (default: --average-from and --end-time)",
+                        {.min = 0.0});
+    opt.add_int("pdf-bins", 50, "bins of the contact-force and drag-force PDFs", {.min = 1, .max = 100000});
+    opt.add_double("bed-threshold", 0.05, "solids fraction at the bed surface (bed height rule)",
+                   {.min = 0.0, .min_open = true, .max = 1.0});
+    opt.add_double("checkpoint-every", 1.0,
+                   "simulated time between checkpoints DIR/checkpoint.h5 (also written at the end) [s]; 0: none",
+                   {.min = 0.0, .max = 1e4});
+    opt.add_string("restart", "", "continue the run of this checkpoint to --end-time (the other options are the run's own)");
+    opt.add_flag("dry-run", "check every option and the packing, print the setup and exit (nothing is run or written)");
+    return opt;
+}
+
+/// Options a continued run may change; every other option is the run's own, from its checkpoint.
+bool continuable(std::string_view option) {
+    for (std::string_view c : {"end-time", "out", "threads", "progress-every", "checkpoint-every", "restart", "dry-run"})
+        if (option == c) return true;
+    return false;
+}
+
+/// The options of a run continued with --restart: those of the run in the checkpoint, with the
+/// continuable ones as given now. Any other option given now must equal the run's own.
+app::Options continued_options(const app::Options& given, const char* name, const media::Fluid& medium) {
+    const std::filesystem::path path = given.text("restart");
+    ProgramState ps;
+    io::read_checkpoint(path, [&](io::StateReader& r) { state::visit_nested(r, "program", ps); });
+    std::vector<std::string> stored;
+    for (std::size_t pos = 0; pos < ps.arguments.size();) {
+        const std::size_t end = std::min(ps.arguments.find('\n', pos), ps.arguments.size());
+        if (end > pos) stored.push_back(ps.arguments.substr(pos, end - pos));
+        pos = end + 1;
+    }
+    app::Options original = make_options(name, medium);
+    original.parse(std::vector<std::string_view>(stored.begin(), stored.end()));
+    const auto original_values = original.values();
+    const auto given_values = given.values();
+    for (std::size_t k = 0; k < given_values.size(); ++k) {
+        const auto& [option, value] = given_values[k];
+        if (given.given(option) && !continuable(option) && value != original_values[k].second)
+            grainflow::detail::fail("--{} {} differs from the run being continued (--{} {} in {}); a restart continues "
+                                    "the same run: leave --{} out, or start a new run without --restart",
+                                    option, value, option, original_values[k].second, path.string(), option);
+    }
+    std::vector<std::string> merged;
+    for (const auto& a : stored) {
+        const std::string option = a.substr(2, a.find('=') - 2);
+        if (!given.given(option)) merged.push_back(a);
+    }
+    for (const auto& a : given.given_arguments()) merged.push_back(a);
+    app::Options opt = make_options(name, medium);
+    opt.parse(std::vector<std::string_view>(merged.begin(), merged.end()));
+    return opt;
+}
+
 int run_fluidized_bed(int argc, char** argv, const char* name, const media::Fluid& default_medium) {
     return app::run_program(argc, argv, [&](int argc, char** argv) {
-        app::Options opt{name, fmt::format("Fluidizes a settled layered binary bed in {}.", default_medium.name)};
-        add_bed_options(opt);
-        opt.add_string("packing", "", "settled packing CSV (x,y,z,radius[,species]); empty: settle the bed first");
-        opt.add_double("us-over-umf", 3.0, "superficial velocity as a multiple of the Wen-Yu Umf of the small particles",
-                       {.min = 0.0, .max = 1000.0});
-        opt.add_double("us", 0.0, "superficial velocity [m/s]; overrides --us-over-umf when given", {.min = 0.0, .max = 100.0});
-        opt.add_double("end-time", 0.5, "simulated time of the fluidization [s]", {.min = 0.0, .min_open = true, .max = 1e4});
-        opt.add_double("dt-dem", 5e-6, "DEM time step [s]", {.min = 0.0, .min_open = true, .max = 1e-3});
-        opt.add_int("coupling-interval", 40, "DEM steps per CFD step", {.min = 1, .max = 100000});
-        opt.add_int_list("cells", {}, "fluid cells NX,NY,NZ (default: the paper's medium-grid spacing)", {.min = 3, .max = 100000}, 3);
-        opt.add_choice("drag", "difelice", {"difelice", "ergun-wen-yu"}, "drag closure");
-        opt.add_choice("void-fraction", "divided", {"divided", "centre"}, "void-fraction scheme");
-        opt.add_double("rho-f", default_medium.density, "fluid density [kg/m3]", {.min = 0.0, .min_open = true, .max = 3e4});
-        opt.add_double("mu-f", default_medium.viscosity, "fluid dynamic viscosity [Pa s]", {.min = 0.0, .min_open = true, .max = 100.0});
-        opt.add_int("threads", 0, "OpenMP threads (0: all cores)", {.min = 0, .max = 1024});
-        opt.add_double("write-every", 0.1, "simulated time between particle and fluid snapshots [s]", {.min = 0.0, .min_open = true});
-        opt.add_double("average-from", -1.0, "start of the averaging window [s] (default: half the end time)", {.min = -1.0});
-        opt.add_double("progress-every", 10.0, "wall seconds between progress lines", {.min = 0.0});
-        opt.add_string("out", fmt::format("results/{}", name), "output directory");
-        opt.add_flag("no-analyse", "switch every analyser off (bed height and pressure drop are still measured)");
-        opt.add_double("analyse-every", 0.01, "simulated time between analyser samples and timeseries.csv rows [s]",
-                       {.min = 0.0, .min_open = true, .max = 1e4});
-        opt.add_double_list("lacey-cells", {0.005, 0.0075, 0.01}, "Lacey sampling cell edges [m], one lacey_<size>.csv each",
-                            {.min = 1e-4, .max = 1.0});
-        opt.add_int("lacey-min-particles", 3, "Lacey: cells with fewer particles are rejected", {.min = 1, .max = 100000});
-        opt.add_int_list("trajectory-ids", {}, "particle ids to follow (default: two per species, at the quartiles of height)",
-                         {.min = 0});
-        opt.add_double_list("mid-plane-times", {}, "times of the mid-plane snapshots [s] (default: --average-from and --end-time)",
-                            {.min = 0.0});
-        opt.add_int("pdf-bins", 50, "bins of the contact-force and drag-force PDFs", {.min = 1, .max = 100000});
-        opt.add_double("bed-threshold", 0.05, "solids fraction at the bed surface (bed height rule)",
-                       {.min = 0.0, .min_open = true, .max = 1.0});
-        opt.add_flag("dry-run", "check every option and the packing, print the setup and exit (nothing is run or written)");
+        app::Options opt = make_options(name, default_medium);
         if (!opt.parse(argc, argv)) return 0;
+        const bool restart = !opt.text("restart").empty();
+        if (restart) opt = continued_options(opt, name, default_medium);
 
         RunSpec spec;
         spec.program = name;
@@ -503,6 +711,10 @@ int run_fluidized_bed(int argc, char** argv, const char* name, const media::Flui
         spec.average_from = opt.real("average-from");
         spec.progress_every = opt.real("progress-every");
         spec.out = opt.text("out");
+        spec.checkpoint_every = opt.real("checkpoint-every");
+        if (restart) spec.restart = opt.text("restart");
+        for (const auto& a : opt.given_arguments())
+            if (a.rfind("--restart=", 0) != 0 && a.rfind("--dry-run", 0) != 0) spec.arguments += a + "\n";
         spec.d_small = bed_spec.small.diameter;
         spec.d_large = bed_spec.large.diameter;
         auto& as = spec.analysis;
@@ -525,7 +737,7 @@ int run_fluidized_bed(int argc, char** argv, const char* name, const media::Flui
         // Every input is checked before the output directory is touched or any time is spent.
         dem::check_time_step(spec.dt_dem, dem::rayleigh_time_step(spec.material, 0.5 * bed_spec.small.diameter));
         particles::ParticleSet bed;
-        if (!opt.text("packing").empty()) {
+        if (!restart && !opt.text("packing").empty()) {
             bed = io::read_packing_csv(opt.text("packing"), spec.column, spec.material.density);
             if (!as.trajectory_ids.empty()) {
                 std::uint64_t max_id = 0;
@@ -542,7 +754,7 @@ int run_fluidized_bed(int argc, char** argv, const char* name, const media::Flui
                        name, spec.us, spec.us / spec.umf, spec.end_time, spec.out.string());
             return 0;
         }
-        if (opt.text("packing").empty()) {
+        if (!restart && opt.text("packing").empty()) {
             dem::LayeredBedSpec s = bed_spec;
             s.threads = spec.threads;
             // Settle with the run's own step: the constant-torque rolling resistance chatters at

@@ -104,11 +104,51 @@ void check_refused(const std::string& args, const std::vector<std::string>& ment
 }  // namespace
 
 TEST_CASE("bad input to water_bed: each refused with the option and value named, no output left behind") {
-    check_refused("--us -0.1", {"--us", "-0.1"});
-    check_refused("--us-over-umf -2", {"--us-over-umf", "-2"});
-    check_refused("--coupling-interval 0", {"--coupling-interval", "0"});
-    check_refused("--drag stokes", {"--drag", "stokes"});
-    check_refused("--void-fraction smooth", {"--void-fraction", "smooth"});
+    // Every kind of option (number, integer, list, choice, text, flag), out of range, malformed,
+    // unknown or inconsistent with another: a non-zero exit, a message naming the option, the
+    // value and what is allowed, and no output directory.
+    struct Case {
+        std::string args;
+        std::vector<std::string> mentions;
+    };
+    const std::vector<Case> table{
+        {"--us -0.1", {"--us", "-0.1", "[0, 100]"}},
+        {"--us-over-umf -2", {"--us-over-umf", "-2"}},
+        {"--us-over-umf fast", {"--us-over-umf", "fast", "not a finite number"}},
+        {"--coupling-interval 0", {"--coupling-interval", "0", "[1, 1e+05]"}},
+        {"--coupling-interval 2.5", {"--coupling-interval", "2.5", "integer"}},
+        {"--drag stokes", {"--drag", "stokes", "difelice"}},
+        {"--void-fraction smooth", {"--void-fraction", "smooth", "divided"}},
+        {"--end-time 0", {"--end-time", "0"}},
+        {"--end-time", {"--end-time", "needs a value"}},
+        {"--dt-dem 5e-4", {"0.0005", "Rayleigh", "--dt-dem"}},
+        {"--dt-dem -1e-6", {"--dt-dem", "-1e-6", "(0, 0.001]"}},
+        {"--restitution 1.5", {"--restitution", "1.5", "(0, 1]"}},
+        {"--poisson-ratio 0.7", {"--poisson-ratio", "0.7"}},
+        {"--youngs-modulus 0", {"--youngs-modulus", "0"}},
+        {"--density -2230", {"--density", "-2230"}},
+        {"--friction nan", {"--friction", "nan"}},
+        {"--rho-f 3000", {"--rho-f", "3000", "float"}},
+        {"--mu-f 0", {"--mu-f", "0"}},
+        {"--d-small 0.005", {"--d-small", "0.005", "--d-large"}},
+        {"--mass-small 0 --mass-large 0", {"--mass-small", "empty"}},
+        {"--cells 3,3", {"--cells", "exactly 3"}},
+        {"--cells 2,10,10", {"--cells", "2"}},
+        {"--threads -1", {"--threads", "-1"}},
+        {"--column box:0.1,0.1", {"--column", "three lengths"}},
+        {"--column sphere", {"--column", "sphere"}},
+        {"--analyse-every 2 --end-time 1", {"--analyse-every", "2", "--end-time"}},
+        {"--average-from 5 --end-time 1", {"--average-from", "5"}},
+        {"--lacey-cells 0.005,0", {"--lacey-cells", "0"}},
+        {"--pdf-bins 0", {"--pdf-bins", "0"}},
+        {"--checkpoint-every -1", {"--checkpoint-every", "-1"}},
+        {"--restart /nonexistent/checkpoint.h5", {"--restart", "/nonexistent/checkpoint.h5", "no such file"}},
+        {"--end-tme 1", {"unknown option --end-tme", "did you mean --end-time"}},
+        {"--no-analyse=maybe", {"--no-analyse", "flag"}},
+        {"--us 0.1 --us 0.2", {"--us", "twice"}},
+        {"stray", {"stray", "--name value"}},
+    };
+    for (const auto& c : table) check_refused(c.args, c.mentions);
 
     // A packing that does not fit the column: settled in a wider column than the default 0.05 m.
     const fs::path csv = fs::temp_directory_path() / "grainflow_cpl_wide_packing.csv";

@@ -95,7 +95,7 @@ public:
     struct Row {
         double time, s, z, open_fraction, solids_fraction;
         Vec3 fluid_velocity, particle_velocity;
-        std::uint32_t particles;
+        std::uint64_t particles;  // 64-bit: a row without padding is the same bytes in every checkpoint
     };
 
     MidPlane(const fluid::Grid& grid, Params p) : p_(std::move(p)), grid_(grid), cells_(detail::plane_cells(grid, p_.plane)) {

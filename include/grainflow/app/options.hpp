@@ -207,6 +207,15 @@ public:
         return out;
     }
 
+    /// The options given on the command line as `--name=value` arguments that parse back to the
+    /// same values (a restart re-reads the arguments of the run it continues).
+    std::vector<std::string> given_arguments() const {
+        std::vector<std::string> out;
+        for (const Spec& s : specs_)
+            if (s.given) out.push_back(fmt::format("--{}={}", s.name, format_value(s)));
+        return out;
+    }
+
     const std::string& program() const { return program_; }
 
     /// The `--help` text: usage, description and one entry per option with default and range.

@@ -3,6 +3,7 @@
 #include <grainflow/concepts/fluid_solver.hpp>
 #include <grainflow/concepts/void_fraction.hpp>
 #include <grainflow/core/error.hpp>
+#include <grainflow/core/ordered_sum.hpp>
 #include <grainflow/core/state.hpp>
 #include <grainflow/coupling/void_fraction/mapping.hpp>
 #include <grainflow/dem/dem_solver.hpp>
@@ -334,28 +335,31 @@ private:
         const double rho_f = medium_.density;
         sample_fluid_velocity();
         sample_pressure_gradient();
-        double bx = 0, by = 0, bz = 0, sb = 0, svx = 0, svy = 0, svz = 0;
-#pragma omp parallel for schedule(static) num_threads(dem_.threads()) reduction(+ : bx, by, bz, sb, svx, svy, svz)
-        for (std::size_t i = 0; i < n; ++i) {
-            const double volume = sphere_volume(p.radius[i]);
-            const Vec3 drag = beta_[i] * (fluid_at_particle_[i] - p.velocity[i]);
-            p.drag_force[i] = drag;
-            const Vec3 total = drag - volume * gradp_at_particle_[i] - rho_f * volume * g;
-            // The DEM's current force holds the old fluid force; swap it for the new one so the
-            // next half-kick of velocity Verlet already sees it.
-            p.force[i] += total - p.fluid_force[i];
-            p.fluid_force[i] = total;
-            bx += drag.x();
-            by += drag.y();
-            bz += drag.z();
-            sb += beta_[i];
-            svx += beta_[i] * p.velocity[i].x();
-            svy += beta_[i] * p.velocity[i].y();
-            svz += beta_[i] * p.velocity[i].z();
-        }
-        balance_.drag_on_particles = {bx, by, bz};
-        balance_.beta_particles = sb;
-        balance_.source_particles = {svx, svy, svz};
+        // The fluid forces, and the sums of the exchange balance in thread order (reproducible).
+        const auto sums = ordered_sum<7>(
+            static_cast<Index>(n), true,
+            [&](Index ii, std::array<double, 7>& s) {
+                const auto i = static_cast<std::size_t>(ii);
+                const double volume = sphere_volume(p.radius[i]);
+                const Vec3 drag = beta_[i] * (fluid_at_particle_[i] - p.velocity[i]);
+                p.drag_force[i] = drag;
+                const Vec3 total = drag - volume * gradp_at_particle_[i] - rho_f * volume * g;
+                // The DEM's current force holds the old fluid force; swap it for the new one so the
+                // next half-kick of velocity Verlet already sees it.
+                p.force[i] += total - p.fluid_force[i];
+                p.fluid_force[i] = total;
+                s[0] += drag.x();
+                s[1] += drag.y();
+                s[2] += drag.z();
+                s[3] += beta_[i];
+                s[4] += beta_[i] * p.velocity[i].x();
+                s[5] += beta_[i] * p.velocity[i].y();
+                s[6] += beta_[i] * p.velocity[i].z();
+            },
+            dem_.threads());
+        balance_.drag_on_particles = {sums[0], sums[1], sums[2]};
+        balance_.beta_particles = sums[3];
+        balance_.source_particles = {sums[4], sums[5], sums[6]};
         // What the fluid felt, with its cell-centred velocities: -sum_c V_c (K_c u_c - S_c).
         const auto& grid = fluid_.grid();
         const auto& f = fluid_.fields();

@@ -9,6 +9,7 @@
 #include <grainflow/geometry/column.hpp>
 #include <grainflow/particles/material.hpp>
 #include <grainflow/particles/particle_set.hpp>
+#include <bit>
 #include <chrono>
 #include <memory>
 #include <type_traits>
@@ -48,6 +49,14 @@ struct PairHistory {
         shear.setZero();
         rolling.reset();
     }
+};
+
+/// The deepest contact: overlap / smaller radius, between particles `id_i` and `id_j` or, when
+/// `wall` >= 0, between particle `id_i` and that wall (planes first, then cylinders).
+struct OverlapReport {
+    double ratio = 0.0;
+    std::uint64_t id_i = 0, id_j = 0;
+    int wall = -1;
 };
 
 /// Wall-clock seconds spent in each part of the DEM step.
@@ -227,22 +236,51 @@ public:
         }
     }
 
-    /// Largest overlap relative to the smaller radius, over pairs and walls.
-    double max_overlap_ratio() const {
-        double worst = 0.0;
-        for_each_contact([&](std::size_t i, std::size_t j, const ContactResult&) {
-            const double d = (p_.position[i] - p_.position[j]).norm();
-            worst = std::max(worst, (p_.radius[i] + p_.radius[j] - d) / std::min(p_.radius[i], p_.radius[j]));
-        });
-        for (std::size_t i = 0; i < p_.size(); ++i) {
-            for (const auto& w : walls_.planes) worst = std::max(worst, (p_.radius[i] - w.distance(p_.position[i])) / p_.radius[i]);
-            for (const auto& c : walls_.cylinders) {
-                const double rho = std::hypot(p_.position[i].x() - c.centre_x, p_.position[i].y() - c.centre_y);
-                worst = std::max(worst, (p_.radius[i] - (c.radius - rho)) / p_.radius[i]);
+    /// Largest overlap relative to the smaller radius, over pairs and walls, with the particles
+    /// it is between (ids; `wall` names the wall when the other side is one).
+    OverlapReport worst_overlap() const {
+        const std::size_t n = p_.size(), nplanes = walls_.planes.size();
+        std::vector<OverlapReport> per_thread(static_cast<std::size_t>(threads_));
+#pragma omp parallel num_threads(threads_)
+        {
+#ifdef _OPENMP
+            OverlapReport& worst = per_thread[static_cast<std::size_t>(omp_get_thread_num())];
+#else
+            OverlapReport& worst = per_thread[0];
+#endif
+#pragma omp for schedule(static)
+            for (std::size_t i = 0; i < n; ++i) {
+                const Vec3 xi = p_.position[i];
+                const double ri = p_.radius[i];
+                for (std::uint32_t k = list_.offsets[i]; k < list_.offsets[i + 1]; ++k) {
+                    const std::uint32_t j = list_.partners[k];
+                    const double rsum = ri + p_.radius[j];
+                    const double d2 = (xi - p_.position[j]).squaredNorm();
+                    if (d2 >= rsum * rsum) continue;
+                    const double ratio = (rsum - std::sqrt(d2)) / std::min(ri, p_.radius[j]);
+                    if (ratio > worst.ratio) worst = {ratio, p_.id[i], p_.id[j], -1};
+                }
+                // Only the walls marked at the last list build can touch the particle.
+                for (std::uint32_t m = wall_mask_.empty() ? 0u : wall_mask_[i]; m != 0; m &= m - 1) {
+                    const auto w = static_cast<std::size_t>(std::countr_zero(m));
+                    double gap;
+                    if (w < nplanes) {
+                        gap = walls_.planes[w].distance(xi);
+                    } else {
+                        const auto& c = walls_.cylinders[w - nplanes];
+                        gap = c.radius - std::hypot(xi.x() - c.centre_x, xi.y() - c.centre_y);
+                    }
+                    const double ratio = (ri - gap) / ri;
+                    if (ratio > worst.ratio) worst = {ratio, p_.id[i], p_.id[i], static_cast<int>(w)};
+                }
             }
         }
+        OverlapReport worst;
+        for (const auto& r : per_thread)
+            if (r.ratio > worst.ratio) worst = r;
         return worst;
     }
+    double max_overlap_ratio() const { return worst_overlap().ratio; }
 
     /// Test hooks: re-order the particles by `old_of_new` (as a spatial sort does) and rebuild;
     /// wipe every contact history and recompute the forces.

@@ -31,7 +31,8 @@ inline void check_time_step(double dt, double rayleigh_limit) {
     require_positive("DEM time step", dt);
     if (dt > rayleigh_limit)
         grainflow::detail::fail("DEM time step {} s is above the Rayleigh limit {} s of the smallest particle (ratio {:.3f}); "
-                     "use --dt at most {:.3g} s (0.1-0.2 of the limit is usual)",
+                     "give a step of at most {:.3g} s (--dt-dem of water_bed and air_bed, --dt of settle_bed; "
+                     "0.1-0.2 of the limit is usual)",
                      dt, rayleigh_limit, dt / rayleigh_limit, rayleigh_limit);
 }
 

@@ -269,6 +269,15 @@ public:
         return i + static_cast<Index>(n_[0] + (axis == 0)) * (j + static_cast<Index>(n_[1] + (axis == 1)) * k);
     }
 
+    /// (i, j, k) of a face of `axis` from its face_index.
+    std::array<int, 3> face_ijk(int axis, Index f) const {
+        const int fx = n_[0] + (axis == 0), fy = n_[1] + (axis == 1);
+        const Index l = static_cast<Index>(fx) * fy;
+        const int k = static_cast<int>(f / l);
+        const Index r = f - k * l;
+        return {static_cast<int>(r % fx), static_cast<int>(r / fx), k};
+    }
+
     Vec3 cell_centre(int i, int j, int k) const {
         return {lo_.x() + (i + 0.5) * h_[0], lo_.y() + (j + 0.5) * h_[1], lo_.z() + (k + 0.5) * h_[2]};
     }

@@ -1,6 +1,7 @@
 #pragma once
 #include <grainflow/concepts/linear_solver.hpp>
 #include <grainflow/core/error.hpp>
+#include <grainflow/core/ordered_sum.hpp>
 #include <grainflow/core/types.hpp>
 #include <grainflow/fluid/fields.hpp>
 #include <grainflow/fluid/grid.hpp>
@@ -216,7 +217,8 @@ public:
     }
 
     /// Restart state (core/state.hpp): every field, the face pressure gradients the particles
-    /// read, the last step's statistics (the coupling sizes its sub-steps from them), the clock.
+    /// read, the last step's statistics (the coupling sizes its sub-steps from its Courant
+    /// number), the clock.
     /// The momentum and pressure coefficients are rebuilt from these at every step.
     template <class V>
     void visit_state(V&& v) {
@@ -234,7 +236,21 @@ public:
         v("gradp_x", comp_[0].gradp);
         v("gradp_y", comp_[1].gradp);
         v("gradp_z", comp_[2].gradp);
-        v("last_stats", stats_);
+        // The last step's statistics without its wall-clock timings (not state, and never the
+        // same twice); the per-corrector solve records are not kept either.
+        v("last_stats/time", stats_.time);
+        v("last_stats/dt", stats_.dt);
+        v("last_stats/pressure_solves", stats_.pressure_solves);
+        v("last_stats/pressure_iterations", stats_.pressure_iterations);
+        v("last_stats/velocity_sweeps", stats_.velocity_sweeps);
+        v("last_stats/velocity_residual", stats_.velocity_residual);
+        v("last_stats/max_courant", stats_.max_courant);
+        v("last_stats/max_divergence", stats_.max_divergence);
+        v("last_stats/inlet_flux", stats_.inlet_flux);
+        v("last_stats/outlet_flux", stats_.outlet_flux);
+        v("last_stats/storage_rate", stats_.storage_rate);
+        v("last_stats/reference_velocity", stats_.reference_velocity);
+        v("last_stats/courant_warning", stats_.courant_warning);
         v("time", time_);
         v("steps", steps_);
         v("void_fraction_history", history_);
@@ -494,12 +510,12 @@ private:
         const Index layer = grid_.layer_size();
         const auto& th = grid_.cell_lattice().area;  // open fraction per (i, j), the same on every layer
         const double vol = grid_.cell_volume() / dt;
-#pragma omp parallel for schedule(static) reduction(+ : store) if (par_)
-        for (int k = 0; k < grid_.nz(); ++k)
+        store = ordered_sum<1>(grid_.nz(), par_, [&](Index k, std::array<double, 1>& s) {
             for (Index q = 0; q < layer; ++q) {
                 const Index c = q + layer * k;
-                store += th[q] * vol * (f_.void_fraction[c] - f_.void_fraction_old[c]);
+                s[0] += th[q] * vol * (f_.void_fraction[c] - f_.void_fraction_old[c]);
             }
+        })[0];
         const double q = std::max(std::abs(qin), std::abs(store));
         return q > 0.0 ? q : uref_ * grid_.open_cross_section();
     }
@@ -928,20 +944,29 @@ private:
             }
         stats_.inlet_flux = inlet;
         stats_.outlet_flux = outlet;
-        double store = 0.0, maxdiv = 0.0;
         const double vol = grid_.cell_volume();
-#pragma omp parallel for schedule(static) reduction(+ : store) reduction(max : maxdiv) if (par_)
+        auto storage = [&](int i, int j, Index c) {
+            return grid_.open_fraction(i, j) * vol * (f_.void_fraction[c] - f_.void_fraction_old[c]) / dt;
+        };
+        // The storage summed in thread order (reproducible: core/ordered_sum.hpp).
+        const double store = ordered_sum<1>(nz, par_, [&](Index k, std::array<double, 1>& s) {
+            for (int j = 0; j < ny; ++j)
+                for (int i = 0; i < nx; ++i) {
+                    const Index c = grid_.index(i, j, static_cast<int>(k));
+                    if (psys_.active[c]) s[0] += storage(i, j, c);
+                }
+        })[0];
+        double maxdiv = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : maxdiv) if (par_)
         for (int k = 0; k < nz; ++k)
             for (int j = 0; j < ny; ++j)
                 for (int i = 0; i < nx; ++i) {
                     const Index c = grid_.index(i, j, k);
                     if (!psys_.active[c]) continue;
-                    const double st = grid_.open_fraction(i, j) * vol * (f_.void_fraction[c] - f_.void_fraction_old[c]) / dt;
-                    store += st;
                     const double div = f_.flux_x[grid_.face_index(0, i + 1, j, k)] - f_.flux_x[grid_.face_index(0, i, j, k)] +
                                        f_.flux_y[grid_.face_index(1, i, j + 1, k)] - f_.flux_y[grid_.face_index(1, i, j, k)] +
                                        f_.flux_z[grid_.face_index(2, i, j, k + 1)] - f_.flux_z[grid_.face_index(2, i, j, k)];
-                    maxdiv = std::max(maxdiv, std::abs(div + st));
+                    maxdiv = std::max(maxdiv, std::abs(div + storage(i, j, c)));
                 }
         stats_.storage_rate = store;
         stats_.max_divergence = maxdiv / (uref_ * grid_.face_area(2));

@@ -93,13 +93,13 @@ public:
         SolveStats st;
         const Index n = a.size();
         a.apply(x, q_);
-        double rr = 0.0, rs = 0.0;
-#pragma omp parallel for reduction(+ : rr, rs) schedule(static) if (n > 20000)
-        for (Index i = 0; i < n; ++i) {
+        // ||r||^2 and sum r, in thread order (reproducible: core/ordered_sum.hpp).
+        const auto r0 = ordered_sum<2>(n, n > 20000, [&](Index i, std::array<double, 2>& s) {
             r_[i] = a.active[i] ? b[i] - q_[i] : 0.0;
-            rr += r_[i] * r_[i];
-            rs += r_[i];
-        }
+            s[0] += r_[i] * r_[i];
+            s[1] += r_[i];
+        });
+        double rr = r0[0], rs = r0[1];
         const double target = std::max(c.tolerance * c.scale, c.relative_tolerance * std::sqrt(rr));
         st.initial_residual = std::sqrt(rr) / c.scale;
         st.final_residual = st.initial_residual;
@@ -113,14 +113,14 @@ public:
         for (int it = 1; it <= c.max_iterations; ++it) {
             a.apply(p_, q_);
             const double alpha = rz / fluid::detail::dot(p_, q_);
-            rr = 0.0, rs = 0.0;
-#pragma omp parallel for reduction(+ : rr, rs) schedule(static) if (n > 20000)
-            for (Index i = 0; i < n; ++i) {
+            const auto ri = ordered_sum<2>(n, n > 20000, [&](Index i, std::array<double, 2>& s) {
                 x[i] += alpha * p_[i];
                 r_[i] -= alpha * q_[i];
-                rr += r_[i] * r_[i];
-                rs += r_[i];
-            }
+                s[0] += r_[i] * r_[i];
+                s[1] += r_[i];
+            });
+            rr = ri[0];
+            rs = ri[1];
             st.iterations = it;
             st.final_residual = std::sqrt(rr) / c.scale;
             if (std::sqrt(rr) <= target && std::abs(rs) <= c.sum_target) {

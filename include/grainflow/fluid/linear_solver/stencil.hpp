@@ -1,4 +1,5 @@
 #pragma once
+#include <grainflow/core/ordered_sum.hpp>
 #include <grainflow/core/types.hpp>
 #include <algorithm>
 #include <cmath>
@@ -90,12 +91,10 @@ struct SolveStats {
 };
 
 namespace detail {
+/// a . b, reproducible for a given thread count (core/ordered_sum.hpp).
 inline double dot(std::span<const double> a, std::span<const double> b) {
-    double s = 0.0;
     const Index n = static_cast<Index>(a.size());
-#pragma omp parallel for reduction(+ : s) schedule(static) if (n > 20000)
-    for (Index i = 0; i < n; ++i) s += a[i] * b[i];
-    return s;
+    return ordered_sum<1>(n, n > 20000, [&](Index i, std::array<double, 1>& s) { s[0] += a[i] * b[i]; })[0];
 }
 }  // namespace detail
 

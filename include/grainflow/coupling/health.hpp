@@ -1,0 +1,195 @@
+#pragma once
+// Run health: the checks a long coupled run makes after every coupling step, so that nothing goes
+// silently wrong for hours. Each costs a pass over the particles or the cells (about a
+// millisecond for the reference bed, against some 200 ms for the coupling step itself).
+//
+//   coupling::RunHealth health;            // limits: HealthLimits
+//   const auto& report = health.check(model);   // throws run_error naming the culprit
+#include <grainflow/core/error.hpp>
+#include <grainflow/dem/dem_solver.hpp>
+#include <grainflow/fluid/grid.hpp>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+namespace grainflow::coupling {
+
+/// Where a run warns and where it stops.
+struct HealthLimits {
+    double overlap_warning = 0.05;  ///< max overlap / smaller radius: warn above
+    double overlap_stop = 0.20;     ///< ... stop above
+    double courant_stop = 1.0;      ///< fluid Courant number of the last (sub-)step: stop above
+    double mass_balance_warning = 1e-6;  ///< |inflow - outflow - storage| / flow: warn above
+    double mass_balance_stop = 1e-3;     ///< ... stop above
+
+    void validate() const {
+        require_in_range("overlap warning level", overlap_warning, 0.0, 1.0, true);
+        require_in_range("overlap stop level", overlap_stop, overlap_warning, 1.0);
+        require_positive("Courant stop level", courant_stop);
+        require_in_range("mass balance warning level", mass_balance_warning, 0.0, 1.0, true);
+        require_in_range("mass balance stop level", mass_balance_stop, mass_balance_warning, 1.0);
+    }
+};
+
+/// The measures of the last check.
+struct HealthReport {
+    double time = 0.0;
+    dem::OverlapReport overlap;
+    double max_courant = 0.0;
+    double dt_over_rayleigh = 0.0;
+    double mass_imbalance = 0.0;  ///< relative to the through-flow (or u_max times the open cross-section)
+    std::size_t warnings = 0;     ///< warnings so far in the run
+};
+
+/// Checks the coupled model's state: non-finite values (which particle or cell, which field),
+/// particles outside the column (ids), the largest overlap, the fluid Courant number,
+/// dt_DEM / dt_Rayleigh and the fluid's mass balance. A failed check throws run_error whose
+/// message names the culprit and what to change; warnings go to stderr, once per kind.
+class RunHealth {
+public:
+    explicit RunHealth(HealthLimits limits = {}) : limits_(limits) { limits_.validate(); }
+
+    const HealthLimits& limits() const { return limits_; }
+    const HealthReport& last() const { return report_; }
+
+    template <class Model>
+    const HealthReport& check(const Model& model) {
+        const auto& dem = model.dem();
+        const auto& p = dem.particles();
+        report_.time = model.time();
+        check_particles(p, dem);
+        check_fluid(model.fluid().grid(), model.fluid().fields());
+
+        report_.dt_over_rayleigh = dem.time_step() / dem.rayleigh_time_step();
+        if (!(report_.dt_over_rayleigh <= 1.0))
+            stop("the DEM time step {:.4g} s is above the Rayleigh limit {:.4g} s (ratio {:.3g}); give a step "
+                 "below {:.3g} s (--dt-dem)",
+                 dem.time_step(), dem.rayleigh_time_step(), report_.dt_over_rayleigh, 0.2 * dem.rayleigh_time_step());
+
+        report_.overlap = dem.worst_overlap();
+        const auto& o = report_.overlap;
+        const std::string between = o.wall >= 0 ? fmt::format("particle {} and wall {}", o.id_i, o.wall)
+                                                : fmt::format("particles {} and {}", o.id_i, o.id_j);
+        if (o.ratio > limits_.overlap_stop)
+            stop("the overlap of {} is {:.1f} % of the smaller radius at t = {:.6g} s (stop above {:.0f} %): the "
+                 "contacts are too soft or the step too large; raise --youngs-modulus or reduce --dt-dem",
+                 between, 100.0 * o.ratio, report_.time, 100.0 * limits_.overlap_stop);
+        if (o.ratio > limits_.overlap_warning)
+            warn(warned_overlap_, "the overlap of {} is {:.1f} % of the smaller radius at t = {:.6g} s (above {:.0f} %); "
+                                  "results depend on the contact stiffness",
+                 between, 100.0 * o.ratio, report_.time, 100.0 * limits_.overlap_warning);
+
+        const auto& fs = model.fluid().last_stats();
+        report_.max_courant = fs.max_courant;
+        if (fs.max_courant > limits_.courant_stop)
+            stop("the fluid Courant number is {:.3g} at t = {:.6g} s (stop above {}): reduce the CFD time step "
+                 "(--coupling-interval or --dt-dem)",
+                 fs.max_courant, report_.time, limits_.courant_stop);
+
+        // Against the larger of the through-flow and the flux of the fastest fluid velocity over
+        // the open cross-section, so that a bed at Us = 0 is not judged by round-off.
+        const double flow = std::max({std::abs(fs.inlet_flux), std::abs(fs.outlet_flux),
+                                      fs.reference_velocity * model.fluid().grid().open_cross_section()});
+        report_.mass_imbalance = flow > 0.0 ? std::abs(fs.inlet_flux - fs.outlet_flux - fs.storage_rate) / flow : 0.0;
+        if (!(report_.mass_imbalance <= limits_.mass_balance_stop))
+            stop("the fluid's mass balance is off by {:.3g} of the inflow at t = {:.6g} s (inflow {:.6g}, outflow {:.6g}, "
+                 "storage {:.6g} m3/s; stop above {:.3g}): the pressure solver did not converge; tighten "
+                 "PisoSettings::pressure_tolerance or reduce the CFD time step",
+                 report_.mass_imbalance, report_.time, fs.inlet_flux, fs.outlet_flux, fs.storage_rate,
+                 limits_.mass_balance_stop);
+        if (report_.mass_imbalance > limits_.mass_balance_warning)
+            warn(warned_mass_, "the fluid's mass balance is off by {:.3g} of the inflow at t = {:.6g} s",
+                 report_.mass_imbalance, report_.time);
+        return report_;
+    }
+
+private:
+    template <class Dem>
+    void check_particles(const particles::ParticleSet& p, const Dem& dem) const {
+        const std::size_t n = p.size();
+        int bad = 0;
+#pragma omp parallel for schedule(static) reduction(| : bad)
+        for (std::size_t i = 0; i < n; ++i)
+            bad |= !(p.position[i].allFinite() && p.velocity[i].allFinite() && p.angular_velocity[i].allFinite() &&
+                     p.fluid_force[i].allFinite() && p.force[i].allFinite()) ||
+                   !dem.column().contains(p.position[i], -p.radius[i]);
+        if (!bad) return;
+        for (std::size_t i = 0; i < n; ++i) {
+            const Vec3& x = p.position[i];
+            const char* field = !x.allFinite()                      ? "position"
+                                : !p.velocity[i].allFinite()        ? "velocity"
+                                : !p.angular_velocity[i].allFinite() ? "angular velocity"
+                                : !p.fluid_force[i].allFinite()     ? "fluid force"
+                                : !p.force[i].allFinite()           ? "force"
+                                                                    : nullptr;
+            if (field)
+                stop("particle {} has a non-finite {} at t = {:.6g} s (position ({}, {}, {})); a NaN in the fluid force "
+                     "points at the fluid fields or the drag, one in the force at the contacts: reduce the time step",
+                     p.id[i], field, report_.time, x.x(), x.y(), x.z());
+            if (!dem.column().contains(x, -p.radius[i]))
+                stop("particle {} is outside the column ({}) at t = {:.6g} s: position ({}, {}, {}); a particle passing "
+                     "a wall means the time step is too large or the walls too soft (--dt-dem, --youngs-modulus)",
+                     p.id[i], dem.column().describe(), report_.time, x.x(), x.y(), x.z());
+        }
+    }
+
+    template <class Fields>
+    void check_fluid(const fluid::Grid& grid, const Fields& f) const {
+        const auto cell_field = [&](const char* name, const auto& v) {
+            const std::size_t bad = first_non_finite(v);
+            if (bad == v.size()) return;
+            const auto [i, j, k] = grid.ijk(static_cast<Index>(bad));
+            stop("the fluid's {} is non-finite in cell ({}, {}, {}) at t = {:.6g} s; check the fluid time step (Courant "
+                 "number) and the void fraction near the particles there",
+                 name, i, j, k, report_.time);
+        };
+        const auto face_field = [&](const char* name, int axis, const auto& v) {
+            const std::size_t bad = first_non_finite(v);
+            if (bad == v.size()) return;
+            const auto [i, j, k] = grid.face_ijk(axis, static_cast<Index>(bad));
+            stop("the fluid velocity {} is non-finite on the face ({}, {}, {}) at t = {:.6g} s; reduce the CFD time "
+                 "step (--coupling-interval or --dt-dem)",
+                 name, i, j, k, report_.time);
+        };
+        cell_field("void fraction", f.void_fraction);
+        cell_field("pressure", f.pressure);
+        cell_field("exchange coefficient K", f.exchange_coefficient);
+        cell_field("exchange source", f.exchange_source);
+        face_field("u", 0, f.u);
+        face_field("v", 1, f.v);
+        face_field("w", 2, f.w);
+    }
+
+    template <class T>
+    static std::size_t first_non_finite(const std::vector<T>& v) {
+        const std::size_t n = v.size();
+        int bad = 0;
+#pragma omp parallel for schedule(static) reduction(| : bad)
+        for (std::size_t c = 0; c < n; ++c) bad |= !finite(v[c]);
+        if (!bad) return n;
+        for (std::size_t c = 0; c < n; ++c)
+            if (!finite(v[c])) return c;
+        return n;
+    }
+    static bool finite(double x) { return std::isfinite(x); }
+    static bool finite(const Vec3& x) { return x.allFinite(); }
+
+    template <class... Args>
+    [[noreturn]] static void stop(fmt::format_string<Args...> f, Args&&... args) {
+        throw run_error(fmt::format(f, std::forward<Args>(args)...));
+    }
+    template <class... Args>
+    void warn(bool& once, fmt::format_string<Args...> f, Args&&... args) {
+        ++report_.warnings;
+        if (once) return;
+        once = true;
+        std::fprintf(stderr, "grainflow warning: %s (reported once)\n", fmt::format(f, std::forward<Args>(args)...).c_str());
+    }
+
+    HealthLimits limits_;
+    HealthReport report_;
+    bool warned_overlap_ = false, warned_mass_ = false;
+};
+
+}  // namespace grainflow::coupling
