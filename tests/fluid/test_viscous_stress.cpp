@@ -81,7 +81,7 @@ struct Manufactured {
         return s;
     }
 
-    /// A solver on n^3-scaled cells with af and the velocity set to the manufactured fields.
+    /// A solver on `cells` with af and the velocity set to the manufactured fields.
     fluid::VansPiso<> solver(std::array<int, 3> cells, fluid::PisoSettings piso = {}) const {
         fluid::VansPiso<> s(fluid::Grid(geometry::Column::box(lx, ly, lz), cells), {.density = 1000.0, .viscosity = mu},
                             piso);
