@@ -64,6 +64,7 @@ struct RunSpec {
     std::string program;
     double d_small = 3e-3, d_large = 4e-3;
     double checkpoint_every = 1.0;  ///< simulated seconds between checkpoints; 0: none
+    double ramp_time = 0.0;         ///< Us ramped up linearly over this time from t = 0
     std::filesystem::path restart;  ///< the checkpoint to continue from (empty: a new run)
     std::string arguments;          ///< the given options, one `--name=value` per line
     AnalysisSpec analysis;
@@ -252,8 +253,11 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     if (!restart)
         ps.trajectory_ids = spec.analysis.trajectory_ids.empty() ? default_trajectory_ids(bed) : spec.analysis.trajectory_ids;
     dem::DemSolver<> dem(std::move(bed), species, spec.column, ds);
-    Model model(std::move(dem), fluid::Grid(spec.column, spec.cells), spec.medium, {spec.us, spec.coupling_interval},
-                {}, drag, scheme);
+    coupling::CouplingSettings cs;
+    cs.superficial_velocity = spec.us;
+    cs.coupling_interval = spec.coupling_interval;
+    cs.inlet_ramp_time = spec.ramp_time;
+    Model model(std::move(dem), fluid::Grid(spec.column, spec.cells), spec.medium, cs, {}, drag, scheme);
 
     const auto& p = model.particles();
     const double weight = correlations::bed_weight_per_area(spec.medium, p, spec.column);
@@ -396,11 +400,13 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     double last_checkpoint_time = restart ? model.time() : -1.0;
     const double start_time = model.time();
     auto last_progress = wall_start;
-    double bed_wall = 0.0;
+    double bed_wall = 0.0, health_wall = 0.0;
     for (std::uint64_t s = model.coupling_steps() + 1; s <= steps; ++s) {
         try {
             model.step();
+            const auto th = clock::now();
             health.check(model);
+            health_wall += std::chrono::duration<double>(clock::now() - th).count();
         } catch (const run_error& e) {
             // Stop with the state as it is, for inspection; checkpoint.h5 stays the last good one.
             const auto stop_path = spec.out / "checkpoint_at_stop.h5";
@@ -473,6 +479,7 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     summary.set("medium", std::string(spec.medium.name));
     summary.set("umf_wen_yu", spec.umf);
     summary.set("us", spec.us);
+    summary.set("inlet_ramp_time_s", spec.ramp_time);
     summary.set("us_over_umf", spec.us / spec.umf);
     summary.set("particles", p.size());
     summary.set("lost_particles", n0 - p.size());
@@ -560,9 +567,13 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     summary.set("analysis_wall_seconds", an.wall_seconds);
     summary.set("analysis_overhead_fraction", an.wall_seconds / std::max(wall - an.wall_seconds, 1e-9));
     summary.set("bed_height_pressure_wall_seconds", bed_wall);
+    // The run health checks after every coupling step, and the warnings they gave.
+    summary.set("health_check_wall_seconds", health_wall);
+    summary.set("health_warnings", health.last().warnings);
+    summary.set("max_overlap_ratio_last", health.last().overlap.ratio);
     summary.set("simulated_seconds", model.time());
     summary.set("wall_seconds", wall);
-    summary.set("simulated_seconds_per_wall_hour", model.time() / wall * 3600.0);
+    summary.set("simulated_seconds_per_wall_hour", (model.time() - start_time) / wall * 3600.0);  // this process
     summary.set("seconds_dem", tm.dem);
     summary.set("seconds_mapping", tm.mapping);
     summary.set("seconds_fluid", tm.fluid);
@@ -604,6 +615,10 @@ app::Options make_options(const char* name, const media::Fluid& default_medium) 
     opt.add_double("us-over-umf", 3.0, "superficial velocity as a multiple of the Wen-Yu Umf of the small particles",
                    {.min = 0.0, .max = 1000.0});
     opt.add_double("us", 0.0, "superficial velocity [m/s]; overrides --us-over-umf when given", {.min = 0.0, .max = 100.0});
+    opt.add_double("ramp-time", 0.0,
+                   "start-up: Us rises linearly from 0 over this time [s] (0: switched on at once; a gas at "
+                   "several Umf otherwise lifts the settled bed as a plug against the lid)",
+                   {.min = 0.0, .max = 1e4});
     opt.add_double("end-time", 0.5, "simulated time of the fluidization [s]", {.min = 0.0, .min_open = true, .max = 1e4});
     opt.add_double("dt-dem", 5e-6, "DEM time step [s]", {.min = 0.0, .min_open = true, .max = 1e-3});
     opt.add_int("coupling-interval", 40, "DEM steps per CFD step", {.min = 1, .max = 100000});
@@ -712,6 +727,7 @@ int run_fluidized_bed(int argc, char** argv, const char* name, const media::Flui
         spec.progress_every = opt.real("progress-every");
         spec.out = opt.text("out");
         spec.checkpoint_every = opt.real("checkpoint-every");
+        spec.ramp_time = opt.real("ramp-time");
         if (restart) spec.restart = opt.text("restart");
         for (const auto& a : opt.given_arguments())
             if (a.rfind("--restart=", 0) != 0 && a.rfind("--dry-run", 0) != 0) spec.arguments += a + "\n";

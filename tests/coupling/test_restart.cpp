@@ -157,3 +157,27 @@ TEST_CASE("restart: a checkpoint of another grid or a file that is not a checkpo
     REQUIRE_THROWS_WITH(load(fresh, dir / "not_a_checkpoint.h5"), Catch::Contains("not an HDF5 file"));
     REQUIRE_THROWS_WITH(load(fresh, dir / "missing.h5"), Catch::Contains("no such file"));
 }
+
+TEST_CASE("inlet ramp: Us rises linearly over the ramp time, then holds; the inlet flux follows") {
+    particles::ParticleSet bed = cpl_test::settled_box_bed();
+    auto species = cpl_test::one_species(bed);
+    const auto column = geometry::Column::box(0.03, 0.03, 0.12);
+    dem::DemSolver<> dem(std::move(bed), std::move(species), column, {});
+    coupling::CouplingSettings cs;
+    cs.superficial_velocity = 0.08;
+    cs.inlet_ramp_time = 0.001;  // 5 coupling steps of 2e-4 s
+    RestartModel m(std::move(dem), fluid::Grid(column, {8, 8, 32}), media::water(), cs);
+    CHECK(m.inlet_velocity_at(0.0) == 0.0);
+    CHECK(m.inlet_velocity_at(0.0005) == Approx(0.04));
+    CHECK(m.inlet_velocity_at(0.002) == 0.08);
+    const double area = 0.03 * 0.03;
+    for (int s = 1; s <= 7; ++s) {
+        m.step();
+        const double expected = 0.08 * std::min(1.0, s * 2e-4 / 0.001);
+        INFO("coupling step " << s);
+        CHECK(m.fluid().last_stats().inlet_flux == Approx(expected * area).epsilon(1e-9));
+    }
+    coupling::CouplingSettings bad = cs;
+    bad.inlet_ramp_time = -1.0;
+    CHECK_THROWS_WITH(bad.validate(), Catch::Contains("inlet ramp time"));
+}

@@ -53,10 +53,15 @@ struct CouplingSettings {
     /// A CFD step whose Courant number would exceed this is split into sub-steps.
     double max_courant = 0.5;
     int max_fluid_substeps = 16;
+    /// Start-up: Us rises linearly from 0 over this time (s); 0 switches it on at once. A gas
+    /// switched on at several Umf lifts a settled bed as a plug that strikes the lid; a ramp
+    /// lets it bubble from the start, as an operator opens the valve.
+    double inlet_ramp_time = 0.0;
 
     void validate() const {
         require_in_range("superficial velocity", superficial_velocity, 0.0, 100.0, false,
                          "Give Us >= 0 in m/s (the inlet blows upwards)");
+        require_in_range("inlet ramp time", inlet_ramp_time, 0.0, 1e4, false, "Give the start-up time in s (0: no ramp)");
         require_in_range("Courant number for fluid sub-steps", max_courant, 0.0, 10.0, true);
         if (max_fluid_substeps < 1 || max_fluid_substeps > 1000)
             grainflow::detail::fail("max_fluid_substeps = {} is out of range: it must lie in [1, 1000]", max_fluid_substeps);
@@ -116,7 +121,7 @@ public:
           medium_(medium), settings_(settings), drag_(drag), mapping_(fluid_.grid(), scheme, mapping) {
         medium_.validate();
         settings_.validate();
-        fluid_.set_inlet_velocity(settings_.superficial_velocity);
+        fluid_.set_inlet_velocity(inlet_velocity_at(dem_.time()));
         const auto& p = dem_.particles();
         for (std::size_t i = 0; i < p.size(); ++i)
             if (!fluid_.grid().in_box(p.position[i]))
@@ -174,13 +179,21 @@ public:
     void set_superficial_velocity(double us) {
         settings_.superficial_velocity = us;
         settings_.validate();
-        fluid_.set_inlet_velocity(us);
+        fluid_.set_inlet_velocity(inlet_velocity_at(dem_.time()));
+    }
+
+    /// Us at time t: the superficial velocity, ramped over `inlet_ramp_time` from t = 0.
+    double inlet_velocity_at(double t) const {
+        const double us = settings_.superficial_velocity, ramp = settings_.inlet_ramp_time;
+        return ramp > 0.0 && t < ramp ? us * (t / ramp) : us;
     }
 
     /// One coupling step: mapping, one CFD step, fluid forces, Nc DEM steps.
     void step() {
         using clock = std::chrono::steady_clock;
         auto t0 = clock::now();
+        // The inlet during this step: Us at its end (the ramp reaches Us at ramp time).
+        if (settings_.inlet_ramp_time > 0.0) fluid_.set_inlet_velocity(inlet_velocity_at(dem_.time() + cfd_time_step()));
         map_particles();
         auto t1 = clock::now();
         advance_fluid();
