@@ -4,6 +4,7 @@
 #include "common/bed_options.hpp"
 #include <grainflow/correlations/fluidization.hpp>
 #include <grainflow/coupling/cfd_dem.hpp>
+#include <grainflow/coupling/health.hpp>
 #include <grainflow/coupling/drag/di_felice.hpp>
 #include <grainflow/coupling/void_fraction/divided.hpp>
 #include <grainflow/io/packing_csv.hpp>
@@ -60,10 +61,14 @@ int main(int argc, char** argv) {
                    model.cfd_time_step(), threads);
 
         const auto steps = std::max<std::uint64_t>(1, std::llround(opt.real("end-time") / model.cfd_time_step()));
-        double max_courant = 0.0;
+        double max_courant = 0.0, health_seconds = 0.0;
+        coupling::RunHealth health;  // the programs' check after every coupling step, timed on its own
         const auto t0 = std::chrono::steady_clock::now();
         for (std::uint64_t s = 0; s < steps; ++s) {
             model.step();
+            const auto th = std::chrono::steady_clock::now();
+            health.check(model);
+            health_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - th).count();
             max_courant = std::max(max_courant, model.fluid().last_stats().max_courant);
         }
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -77,6 +82,9 @@ int main(int argc, char** argv) {
                    "{:.2f} s ({:.1f} %)\n",
                    tm.dem, share(tm.dem), tm.mapping, share(tm.mapping), tm.fluid, share(tm.fluid), tm.forces,
                    share(tm.forces));
+        fmt::print("run health check: {:.3f} ms per coupling step ({:.2f} % of the step); max overlap {:.2f} % of a radius\n",
+                   1e3 * health_seconds / static_cast<double>(steps), 100.0 * health_seconds / std::max(wall - health_seconds, 1e-12),
+                   100.0 * health.last().overlap.ratio);
         fmt::print("simulated_seconds_per_wall_hour={:.4g}\n", model.time() / wall * 3600.0);
         return 0;
     });

@@ -1,7 +1,7 @@
 #pragma once
 // Run health: the checks a long coupled run makes after every coupling step, so that nothing goes
-// silently wrong for hours. Each costs a pass over the particles or the cells (about a
-// millisecond for the reference bed, against some 200 ms for the coupling step itself).
+// silently wrong for hours. Each is one pass over the particles, the Verlet list or the cells:
+// together about 1 % of a coupling step of the reference bed (bench_cfd_dem prints the figure).
 //
 //   coupling::RunHealth health;            // limits: HealthLimits
 //   const auto& report = health.check(model);   // throws run_error naming the culprit
@@ -10,6 +10,7 @@
 #include <grainflow/fluid/grid.hpp>
 #include <cmath>
 #include <cstdio>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -108,12 +109,14 @@ private:
     template <class Dem>
     void check_particles(const particles::ParticleSet& p, const Dem& dem) const {
         const std::size_t n = p.size();
-        int bad = 0;
-#pragma omp parallel for schedule(static) reduction(| : bad)
-        for (std::size_t i = 0; i < n; ++i)
-            bad |= !(p.position[i].allFinite() && p.velocity[i].allFinite() && p.angular_velocity[i].allFinite() &&
-                     p.fluid_force[i].allFinite() && p.force[i].allFinite()) ||
-                   !dem.column().contains(p.position[i], -p.radius[i]);
+        bool bad = !(all_finite(p.position) && all_finite(p.velocity) && all_finite(p.angular_velocity) &&
+                     all_finite(p.fluid_force) && all_finite(p.force));
+        if (!bad) {
+            int outside = 0;
+#pragma omp parallel for schedule(static) reduction(| : outside)
+            for (std::size_t i = 0; i < n; ++i) outside |= !dem.column().contains(p.position[i], -p.radius[i]);
+            bad = outside;
+        }
         if (!bad) return;
         for (std::size_t i = 0; i < n; ++i) {
             const Vec3& x = p.position[i];
@@ -161,16 +164,25 @@ private:
         face_field("w", 2, f.w);
     }
 
+    /// x - x is 0 for a finite x and NaN otherwise, and a sum holding a NaN stays NaN: one
+    /// vectorized pass decides; only a failed one looks for the culprit.
+    static bool all_finite(std::span<const double> v) {
+        double acc = 0.0;
+#pragma omp simd reduction(+ : acc)
+        for (std::size_t i = 0; i < v.size(); ++i) acc += v[i] - v[i];
+        return acc == 0.0;
+    }
+    static bool all_finite(const std::vector<double>& v) { return all_finite(std::span<const double>(v)); }
+    static bool all_finite(const std::vector<Vec3>& v) {
+        static_assert(sizeof(Vec3) == 3 * sizeof(double));
+        return v.empty() || all_finite(std::span<const double>(v.data()->data(), 3 * v.size()));
+    }
     template <class T>
     static std::size_t first_non_finite(const std::vector<T>& v) {
-        const std::size_t n = v.size();
-        int bad = 0;
-#pragma omp parallel for schedule(static) reduction(| : bad)
-        for (std::size_t c = 0; c < n; ++c) bad |= !finite(v[c]);
-        if (!bad) return n;
-        for (std::size_t c = 0; c < n; ++c)
+        if (all_finite(v)) return v.size();
+        for (std::size_t c = 0; c < v.size(); ++c)
             if (!finite(v[c])) return c;
-        return n;
+        return v.size();
     }
     static bool finite(double x) { return std::isfinite(x); }
     static bool finite(const Vec3& x) { return x.allFinite(); }
