@@ -76,7 +76,7 @@ endif()
 if(GRAINFLOW_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
-# The coupling tests run water_bed as a subprocess (bad input, restart, health stop).
+# The coupling tests run water_bed and air_bed as subprocesses (bad input, restart, health stop).
 if(GRAINFLOW_BUILD_TESTS AND GRAINFLOW_BUILD_EXAMPLES)
-  add_dependencies(test_coupling water_bed)
+  add_dependencies(test_coupling water_bed air_bed)
 endif()

@@ -12,7 +12,7 @@
 namespace grainflow::programs {
 
 /// A small bed that settles in well under a minute; the paper's bed is
-/// --column-diameter 0.14 --mass-small 1 --mass-large 1.
+/// --column-diameter 0.14 --column-height 0.45 --mass-small 1 --mass-large 1.
 struct BedDefaults {
     double column_diameter = 0.05;
     double column_height = 0.2;

@@ -348,6 +348,7 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
             state::visit_nested(w, "pressure_drop", pressure);
             state::visit_nested(w, "bed_height", bed_height);
             state::visit_nested(w, "program", ps);
+            w("program/name", std::string(spec.program));  // which program may continue it
         });
     };
     if (restart) {
@@ -666,6 +667,13 @@ app::Options continued_options(const app::Options& given, const char* name, cons
     const std::filesystem::path path = given.text("restart");
     ProgramState ps;
     io::read_checkpoint(path, [&](io::StateReader& r) { state::visit_nested(r, "program", ps); });
+    {   // water_bed and air_bed differ in their default medium: a run continues with its own program.
+        const auto file = io::h5::File::open(path, io::h5::File::Access::read_only, false);
+        const auto group = file.open_group("program");
+        if (group.has_attribute("name") && group.attribute<std::string>("name") != name)
+            grainflow::detail::fail("--restart {}: the checkpoint was written by {}; continue it with {}", path.string(),
+                                    group.attribute<std::string>("name"), group.attribute<std::string>("name"));
+    }
     std::vector<std::string> stored;
     for (std::size_t pos = 0; pos < ps.arguments.size();) {
         const std::size_t end = std::min(ps.arguments.find('\n', pos), ps.arguments.size());

@@ -101,6 +101,13 @@ TEST_CASE("restart (program): water_bed run N steps, continued N more in a fresh
     Run conflict = water_bed("--restart \"" + checkpoint.string() + "\" --end-time 0.016 --us-over-umf 2");
     CHECK(conflict.code != 0);
     CHECK_THAT(conflict.err, Catch::Contains("--us-over-umf 2 differs from the run being continued"));
+    // air_bed (another default medium) refuses a checkpoint of water_bed.
+    {
+        const fs::path air = fs::path(GRAINFLOW_BINARY_DIR) / "examples" / "air_bed";
+        const std::string cmd = "\"" + air.string() + "\" --restart \"" + checkpoint.string() + "\" --end-time 0.016 > /dev/null 2>&1";
+        const int status = std::system(cmd.c_str());
+        CHECK((WIFEXITED(status) && WEXITSTATUS(status) != 0));
+    }
     Run early = water_bed("--restart \"" + checkpoint.string() + "\" --end-time 0.004");
     CHECK(early.code != 0);
     CHECK_THAT(early.err, Catch::Contains("is not after the time of the checkpoint"));
