@@ -10,6 +10,7 @@
 #include <sstream>
 #include <string>
 #include <sys/wait.h>
+#include <unistd.h>
 
 using namespace grainflow;
 namespace fs = std::filesystem;
@@ -75,7 +76,8 @@ struct Run {
 Run water_bed(const std::string& args, const fs::path& out) {
     const fs::path exe = fs::path(GRAINFLOW_BINARY_DIR) / "examples" / "water_bed";
     REQUIRE(fs::exists(exe));
-    const fs::path err = fs::temp_directory_path() / "grainflow_cpl_bad_input_stderr.txt";
+    // Per process: another build's tests may run at the same time on this machine.
+    const fs::path err = fs::temp_directory_path() / ("grainflow_cpl_bad_input_stderr_" + std::to_string(::getpid()) + ".txt");
     std::string cmd;  // appended piecewise (a chain of operator+ trips a false -Wrestrict in GCC 12)
     for (const std::string& part : {std::string("\""), exe.string(), std::string("\" "), args, std::string(" --out \""),
                                     out.string(), std::string("\" > /dev/null 2> \""), err.string(), std::string("\"")})
@@ -92,7 +94,7 @@ Run water_bed(const std::string& args, const fs::path& out) {
 }
 
 void check_refused(const std::string& args, const std::vector<std::string>& mentions) {
-    const fs::path out = fs::temp_directory_path() / "grainflow_cpl_bad_input_out";
+    const fs::path out = fs::temp_directory_path() / ("grainflow_cpl_bad_input_out_" + std::to_string(::getpid()));
     fs::remove_all(out);
     const Run r = water_bed(args, out);
     INFO("water_bed " << args << "\nstderr: " << r.err);
@@ -151,7 +153,7 @@ TEST_CASE("bad input to water_bed: each refused with the option and value named,
     for (const auto& c : table) check_refused(c.args, c.mentions);
 
     // A packing that does not fit the column: settled in a wider column than the default 0.05 m.
-    const fs::path csv = fs::temp_directory_path() / "grainflow_cpl_wide_packing.csv";
+    const fs::path csv = fs::temp_directory_path() / ("grainflow_cpl_wide_packing_" + std::to_string(::getpid()) + ".csv");
     particles::ParticleSet p;
     p.add({0.0, 0.0, 0.01}, 1.5e-3, 2230.0, 0);
     p.add({0.04, 0.0, 0.01}, 1.5e-3, 2230.0, 0);  // 40 mm off the axis of a 50 mm column

@@ -2,6 +2,7 @@
 // as a run that went straight through (same thread count), and ends in the same state.
 #include <catch2/catch.hpp>
 #include <grainflow/io/hdf5.hpp>
+#include <fmt/format.h>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -9,6 +10,7 @@
 #include <sstream>
 #include <string>
 #include <sys/wait.h>
+#include <unistd.h>
 
 namespace fs = std::filesystem;
 namespace h5 = grainflow::io::h5;
@@ -23,7 +25,10 @@ struct Run {
 Run water_bed(const std::string& args) {
     const fs::path exe = fs::path(GRAINFLOW_BINARY_DIR) / "examples" / "water_bed";
     REQUIRE(fs::exists(exe));
-    const fs::path err = fs::temp_directory_path() / "grainflow_restart_program_stderr.txt";
+    // Per process and call: ctest runs this file's test cases as parallel processes.
+    static int calls = 0;
+    const fs::path err = fs::temp_directory_path() /
+                         ("grainflow_restart_program_stderr_" + std::to_string(::getpid()) + "_" + std::to_string(++calls) + ".txt");
     std::string cmd;
     for (const std::string& part : {std::string("\""), exe.string(), std::string("\" "), args,
                                     std::string(" > /dev/null 2> \""), err.string(), std::string("\"")})
@@ -104,7 +109,8 @@ TEST_CASE("restart (program): water_bed run N steps, continued N more in a fresh
     // air_bed (another default medium) refuses a checkpoint of water_bed.
     {
         const fs::path air = fs::path(GRAINFLOW_BINARY_DIR) / "examples" / "air_bed";
-        const std::string cmd = "\"" + air.string() + "\" --restart \"" + checkpoint.string() + "\" --end-time 0.016 > /dev/null 2>&1";
+        const std::string cmd =
+            fmt::format("\"{}\" --restart \"{}\" --end-time 0.016 > /dev/null 2>&1", air.string(), checkpoint.string());
         const int status = std::system(cmd.c_str());
         CHECK((WIFEXITED(status) && WEXITSTATUS(status) != 0));
     }
