@@ -105,15 +105,14 @@ struct RunAnalysers {
     std::vector<double> coordination_times;
     double wall_seconds = 0.0;
 
-    /// Restart state: every analyser's accumulators (their parameters come from the options).
-    template <class V>
-    void visit_state(V&& v) {
-        for (auto& l : lacey) state::visit_nested(v, "lacey_" + cell_tag(l.params().cell), l);
-        state::visit_nested(v, "msd", msd);
-        state::visit_nested(v, "coordination", coordination);
-        v("coordination_times", coordination_times);
+    /// Calls f(name, analyser) for every analyser in use, under its checkpoint name.
+    template <class F>
+    void for_each_analyser(F&& f) {
+        for (auto& l : lacey) f("lacey_" + cell_tag(l.params().cell), l);
+        f("msd", msd);
+        f("coordination", coordination);
         auto optional = [&](const char* name, auto& a) {
-            if (a) state::visit_nested(v, name, *a);
+            if (a) f(name, *a);
         };
         optional("trajectories", trajectories);
         optional("radial_profile", radial);
@@ -123,23 +122,16 @@ struct RunAnalysers {
         optional("fluid_velocity_fluctuation", fluctuation);
         optional("mid_plane", mid_plane);
     }
+    /// Restart state: every analyser's accumulators (their parameters come from the options).
+    template <class V>
+    void visit_state(V&& v) {
+        for_each_analyser([&](const std::string& name, auto& a) { state::visit_nested(v, name, a); });
+        v("coordination_times", coordination_times);
+    }
     void after_restore() {
-        auto check = [](auto& a) {
+        for_each_analyser([](const std::string&, auto& a) {
             if constexpr (requires { a.after_restore(); }) a.after_restore();
-        };
-        for (auto& l : lacey) check(l);
-        check(msd);
-        check(coordination);
-        auto optional = [&](auto& a) {
-            if (a) check(*a);
-        };
-        optional(trajectories);
-        optional(radial);
-        optional(axial);
-        optional(contact_pdf);
-        optional(drag_pdf);
-        optional(fluctuation);
-        optional(mid_plane);
+        });
     }
 
     void write(const std::filesystem::path& dir) const {

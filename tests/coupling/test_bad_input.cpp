@@ -2,14 +2,12 @@
 // before anything is written; and the model's template slots accept exactly the right types.
 #include <catch2/catch.hpp>
 #include "coupling_test_util.hpp"
+#include "program_run.hpp"
 #include <grainflow/io/packing_csv.hpp>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
-#include <sys/wait.h>
 #include <unistd.h>
 
 using namespace grainflow;
@@ -67,36 +65,10 @@ TEST_CASE("bad input to the model: negative Us, a coupling interval of 0, Us cha
 
 // ---- the program ---------------------------------------------------------------------------
 namespace {
-struct Run {
-    int code = 0;
-    std::string err;
-};
-
-/// Runs water_bed with `args`, stderr captured; the output directory is `out`.
-Run water_bed(const std::string& args, const fs::path& out) {
-    const fs::path exe = fs::path(GRAINFLOW_BINARY_DIR) / "examples" / "water_bed";
-    REQUIRE(fs::exists(exe));
-    // Per process: another build's tests may run at the same time on this machine.
-    const fs::path err = fs::temp_directory_path() / ("grainflow_cpl_bad_input_stderr_" + std::to_string(::getpid()) + ".txt");
-    std::string cmd;  // appended piecewise (a chain of operator+ trips a false -Wrestrict in GCC 12)
-    for (const std::string& part : {std::string("\""), exe.string(), std::string("\" "), args, std::string(" --out \""),
-                                    out.string(), std::string("\" > /dev/null 2> \""), err.string(), std::string("\"")})
-        cmd.append(part);
-    const int status = std::system(cmd.c_str());
-    Run r;
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    std::ifstream in(err);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    r.err = ss.str();
-    fs::remove(err);
-    return r;
-}
-
 void check_refused(const std::string& args, const std::vector<std::string>& mentions) {
     const fs::path out = fs::temp_directory_path() / ("grainflow_cpl_bad_input_out_" + std::to_string(::getpid()));
     fs::remove_all(out);
-    const Run r = water_bed(args, out);
+    const auto r = cpl_test::run_example("water_bed", fmt::format("{} --out \"{}\"", args, out.string()));
     INFO("water_bed " << args << "\nstderr: " << r.err);
     CHECK(r.code != 0);
     for (const auto& m : mentions) CHECK_THAT(r.err, Catch::Contains(m, Catch::CaseSensitive::No));

@@ -1,55 +1,20 @@
 // water_bed continued from a checkpoint in a fresh process writes the same files, byte for byte,
 // as a run that went straight through (same thread count), and ends in the same state.
+#include "program_run.hpp"
 #include <catch2/catch.hpp>
 #include <grainflow/io/hdf5.hpp>
-#include <fmt/format.h>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <set>
-#include <sstream>
 #include <string>
-#include <sys/wait.h>
-#include <unistd.h>
 
 namespace fs = std::filesystem;
 namespace h5 = grainflow::io::h5;
 
 namespace {
 
-struct Run {
-    int code = 0;
-    std::string err;
-};
-
-Run water_bed(const std::string& args) {
-    const fs::path exe = fs::path(GRAINFLOW_BINARY_DIR) / "examples" / "water_bed";
-    REQUIRE(fs::exists(exe));
-    // Per process and call: ctest runs this file's test cases as parallel processes.
-    static int calls = 0;
-    const fs::path err = fs::temp_directory_path() /
-                         ("grainflow_restart_program_stderr_" + std::to_string(::getpid()) + "_" + std::to_string(++calls) + ".txt");
-    std::string cmd;
-    for (const std::string& part : {std::string("\""), exe.string(), std::string("\" "), args,
-                                    std::string(" > /dev/null 2> \""), err.string(), std::string("\"")})
-        cmd.append(part);
-    const int status = std::system(cmd.c_str());
-    Run r;
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    std::ifstream in(err);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    r.err = ss.str();
-    fs::remove(err);
-    return r;
-}
-
-std::string read(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
+using Run = cpl_test::ProgramRun;
+Run water_bed(const std::string& args) { return cpl_test::run_example("water_bed", args); }
+using cpl_test::file_text;
 
 /// The raw bytes of a dataset, in its own type.
 std::vector<unsigned char> dataset_bytes(const h5::Group& g, const std::string& name) {
@@ -107,13 +72,7 @@ TEST_CASE("restart (program): water_bed run N steps, continued N more in a fresh
     CHECK(conflict.code != 0);
     CHECK_THAT(conflict.err, Catch::Contains("--us-over-umf 2 differs from the run being continued"));
     // air_bed (another default medium) refuses a checkpoint of water_bed.
-    {
-        const fs::path air = fs::path(GRAINFLOW_BINARY_DIR) / "examples" / "air_bed";
-        const std::string cmd =
-            fmt::format("\"{}\" --restart \"{}\" --end-time 0.016 > /dev/null 2>&1", air.string(), checkpoint.string());
-        const int status = std::system(cmd.c_str());
-        CHECK((WIFEXITED(status) && WEXITSTATUS(status) != 0));
-    }
+    CHECK(cpl_test::run_example("air_bed", "--restart \"" + checkpoint.string() + "\" --end-time 0.016").code != 0);
     Run early = water_bed("--restart \"" + checkpoint.string() + "\" --end-time 0.004");
     CHECK(early.code != 0);
     CHECK_THAT(early.err, Catch::Contains("is not after the time of the checkpoint"));
@@ -133,10 +92,10 @@ TEST_CASE("restart (program): water_bed run N steps, continued N more in a fresh
     REQUIRE(csv_a == csv_b);
     for (const auto& name : csv_a) {
         INFO(name);
-        CHECK(read(straight / name) == read(restarted / name));
+        CHECK(file_text(straight / name) == file_text(restarted / name));
     }
     // The time series went on where the checkpoint was: one row per 4 ms, none repeated.
-    const std::string ts = read(restarted / "timeseries.csv");
+    const std::string ts = file_text(restarted / "timeseries.csv");
     CHECK(std::count(ts.begin(), ts.end(), '\n') == 1 + 4);
 
     // The final state: particles, contact histories, neighbour list, fluid fields, analysers.

@@ -89,10 +89,6 @@ public:
                 grainflow::detail::fail("particle {} at ({}, {}, {}) lies outside the column ({}); move it inside", p_.id[i],
                              p_.position[i].x(), p_.position[i].y(), p_.position[i].z(), column_.describe());
         }
-        rayleigh_ = INFINITY;
-        for (std::size_t i = 0; i < p_.size(); ++i)
-            rayleigh_ = std::min(rayleigh_, dem::rayleigh_time_step(species_.material(p_.species[i]), p_.radius[i]));
-        check_time_step(settings_.time_step, rayleigh_);
         if (settings_.skin <= 0.0) settings_.skin = 0.4 * p_.min_radius();
         require_positive("Verlet skin", settings_.skin);
 #ifdef _OPENMP
@@ -100,8 +96,7 @@ public:
 #else
         threads_ = 1;
 #endif
-        const geometry::Box3 box = column_.bounding_box();
-        grid_ = CellGrid(box.lo, box.hi, 2.0 * p_.max_radius() + settings_.skin);
+        derive_from_particles();
         wall_history_.assign(p_.size() * walls_.size(), History{});
         rebuild();
         compute_forces();
@@ -152,12 +147,7 @@ public:
         if (!ok)
             throw error("the restored DEM state is inconsistent (particle arrays, neighbour list and histories do "
                         "not fit together): the checkpoint is damaged or of another bed");
-        rayleigh_ = INFINITY;
-        for (std::size_t i = 0; i < n; ++i)
-            rayleigh_ = std::min(rayleigh_, dem::rayleigh_time_step(species_.material(p_.species[i]), p_.radius[i]));
-        check_time_step(settings_.time_step, rayleigh_);
-        const geometry::Box3 box = column_.bounding_box();
-        grid_ = CellGrid(box.lo, box.hi, 2.0 * p_.max_radius() + settings_.skin);
+        derive_from_particles();
         prepare_force_buffers();
     }
 
@@ -309,6 +299,16 @@ public:
     }
 
 private:
+    /// What the particles' sizes and materials fix: the Rayleigh limit (the step is checked
+    /// against it) and the neighbour cells. Shared by the constructor and after_restore().
+    void derive_from_particles() {
+        rayleigh_ = INFINITY;
+        for (std::size_t i = 0; i < p_.size(); ++i)
+            rayleigh_ = std::min(rayleigh_, dem::rayleigh_time_step(species_.material(p_.species[i]), p_.radius[i]));
+        check_time_step(settings_.time_step, rayleigh_);
+        const geometry::Box3 box = column_.bounding_box();
+        grid_ = CellGrid(box.lo, box.hi, 2.0 * p_.max_radius() + settings_.skin);
+    }
 
     bool pair_geometry(std::size_t i, std::size_t j, ContactGeometry& g) const {
         const Vec3 d = p_.position[i] - p_.position[j];
