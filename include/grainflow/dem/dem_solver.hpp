@@ -152,43 +152,20 @@ public:
     }
 
     /// Advances one velocity-Verlet step.
-    void step() {
-        using clock = std::chrono::steady_clock;
-        auto t0 = clock::now();
-        const double dt = settings_.time_step;
-        const double half = 0.5 * dt;
-        const std::size_t n = p_.size();
-        double max_move2 = 0.0;
-        int bad = 0;
-        const double half_skin2 = 0.25 * settings_.skin * settings_.skin;
-#pragma omp parallel for num_threads(threads_) schedule(static) reduction(max : max_move2) reduction(| : bad)
-        for (std::size_t i = 0; i < n; ++i) {
-            p_.velocity[i] += half * p_.inverse_mass[i] * p_.force[i];
-            p_.angular_velocity[i] += half * p_.inverse_inertia[i] * p_.torque[i];
-            p_.position[i] += dt * p_.velocity[i];
-            max_move2 = std::max(max_move2, (p_.position[i] - reference_position_[i]).squaredNorm());
-            // A non-finite velocity makes the position non-finite in this same drift.
-            if (settings_.check_particles)
-                bad |= !p_.position[i].allFinite() || !column_.contains(p_.position[i], -p_.radius[i]);
-        }
-        if (bad) report_bad_particle();
-        auto t1 = clock::now();
-        timings_.integrate += std::chrono::duration<double>(t1 - t0).count();
-        if (max_move2 > half_skin2) rebuild();
-        compute_forces();
-        auto t2 = clock::now();
-#pragma omp parallel for num_threads(threads_) schedule(static)
-        for (std::size_t i = 0; i < n; ++i) {
-            p_.velocity[i] += half * p_.inverse_mass[i] * p_.force[i];
-            p_.angular_velocity[i] += half * p_.inverse_inertia[i] * p_.torque[i];
-        }
-        timings_.integrate += std::chrono::duration<double>(clock::now() - t2).count();
-        time_ += dt;
-        ++steps_;
-    }
+    void step() { run(1); }
 
+    /// Advances `steps` velocity-Verlet steps. Inside the run the closing half-kick of a step
+    /// and the opening half-kick of the next share one pass over the particles (the same two
+    /// additions in the same order, so the result is bitwise that of `steps` single steps).
     void run(std::uint64_t steps) {
-        for (std::uint64_t s = 0; s < steps; ++s) step();
+        if (steps == 0) return;
+        kick_drift<false>();
+        finish_step();
+        for (std::uint64_t s = 1; s < steps; ++s) {
+            kick_drift<true>();
+            finish_step();
+        }
+        closing_kick();
     }
 
     /// Recomputes forces and torques at the current state (after the caller changed velocities,
@@ -423,6 +400,60 @@ private:
         wall_history_.swap(tmp);
     }
 
+    /// The opening half-kick and the drift of a step, with the previous step's closing
+    /// half-kick first when `ClosePrevious`; then the rebuild test on the largest move.
+    template <bool ClosePrevious>
+    void kick_drift() {
+        const auto t0 = std::chrono::steady_clock::now();
+        const double dt = settings_.time_step;
+        const double half = 0.5 * dt;
+        const std::size_t n = p_.size();
+        double max_move2 = 0.0;
+        int bad = 0;
+        const double half_skin2 = 0.25 * settings_.skin * settings_.skin;
+        const Vec3 g = settings_.gravity;
+#pragma omp parallel for num_threads(threads_) schedule(static) reduction(max : max_move2) reduction(| : bad)
+        for (std::size_t i = 0; i < n; ++i) {
+            if constexpr (ClosePrevious) {
+                p_.velocity[i] += half * p_.inverse_mass[i] * p_.force[i];
+                p_.angular_velocity[i] += half * p_.inverse_inertia[i] * p_.torque[i];
+            }
+            p_.velocity[i] += half * p_.inverse_mass[i] * p_.force[i];
+            p_.angular_velocity[i] += half * p_.inverse_inertia[i] * p_.torque[i];
+            p_.position[i] += dt * p_.velocity[i];
+            // The force is spent: start the next one here, saving compute_forces a pass.
+            p_.force[i] = p_.mass[i] * g + p_.fluid_force[i];
+            p_.torque[i].setZero();
+            max_move2 = std::max(max_move2, (p_.position[i] - reference_position_[i]).squaredNorm());
+            // A non-finite velocity makes the position non-finite in this same drift.
+            if (settings_.check_particles)
+                bad |= !p_.position[i].allFinite() || !column_.contains(p_.position[i], -p_.radius[i]);
+        }
+        if (bad) report_bad_particle();
+        timings_.integrate += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (max_move2 > half_skin2) rebuild();
+    }
+
+    /// The forces at the new positions; the step's clock advances.
+    void finish_step() {
+        compute_forces(/*base_forces_set=*/true);
+        time_ += settings_.time_step;
+        ++steps_;
+    }
+
+    /// The closing half-kick of the last step of a run.
+    void closing_kick() {
+        const auto t0 = std::chrono::steady_clock::now();
+        const double half = 0.5 * settings_.time_step;
+        const std::size_t n = p_.size();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+        for (std::size_t i = 0; i < n; ++i) {
+            p_.velocity[i] += half * p_.inverse_mass[i] * p_.force[i];
+            p_.angular_velocity[i] += half * p_.inverse_inertia[i] * p_.torque[i];
+        }
+        timings_.integrate += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    }
+
     /// Each thread owns a contiguous range of particles and writes their forces directly; forces
     /// on partners beyond its range (j > i always) go to a small buffer of that thread, added in
     /// thread order afterwards, so the result does not depend on scheduling.
@@ -521,14 +552,16 @@ private:
     /// thread's spill buffer.
     void accumulate_batch(const ContactBatch& b, std::size_t end, Vec3* spill_f, Vec3* spill_t) {
         History* hist = list_.history.data();
+        Vec3* force = p_.force.data();
+        Vec3* torque = p_.torque.data();
         // Contacts come grouped by i: sum a group in registers, write it once.
         std::uint32_t current = b.size ? b.i[0] : 0;
         Vec3 fi = Vec3::Zero(), ti = Vec3::Zero();
         for (std::size_t c = 0; c < b.size; ++c) {
             const std::uint32_t i = b.i[c], j = b.j[c];
             if (i != current) {
-                p_.force[current] += fi;
-                p_.torque[current] += ti;
+                force[current] += fi;
+                torque[current] += ti;
                 fi.setZero();
                 ti.setZero();
                 current = i;
@@ -547,16 +580,16 @@ private:
             ti += Vec3(b.tix[c], b.tiy[c], b.tiz[c]);
             const Vec3 tj(b.tjx[c], b.tjy[c], b.tjz[c]);
             if (j < end) {
-                p_.force[j] -= f;
-                p_.torque[j] += tj;
+                force[j] -= f;
+                torque[j] += tj;
             } else {
                 spill_f[j - end] -= f;
                 spill_t[j - end] += tj;
             }
         }
         if (b.size) {
-            p_.force[current] += fi;
-            p_.torque[current] += ti;
+            force[current] += fi;
+            torque[current] += ti;
         }
     }
 
@@ -606,7 +639,9 @@ private:
         }
     }
 
-    void compute_forces() {
+    /// Forces and torques at the current positions: gravity and the held fluid force (already
+    /// in place when `base_forces_set`), then the contacts.
+    void compute_forces(bool base_forces_set = false) {
         auto t0 = std::chrono::steady_clock::now();
         const Vec3 g = settings_.gravity;
         while (batches_.size() < static_cast<std::size_t>(threads_)) batches_.push_back(std::make_unique<ContactBatch>());
@@ -622,36 +657,45 @@ private:
             Vec3* spill_t = spill_torque_[t].data();
             std::fill(spill_force_[t].begin(), spill_force_[t].end(), Vec3::Zero());
             std::fill(spill_torque_[t].begin(), spill_torque_[t].end(), Vec3::Zero());
-            for (std::size_t i = begin; i < end; ++i) {
-                p_.force[i] = p_.mass[i] * g + p_.fluid_force[i];
-                p_.torque[i].setZero();
-            }
+            if (!base_forces_set)
+                for (std::size_t i = begin; i < end; ++i) {
+                    p_.force[i] = p_.mass[i] * g + p_.fluid_force[i];
+                    p_.torque[i].setZero();
+                }
 #pragma omp barrier
             ContactBatch& b = *batches_[t];
+            // Array pointers held in locals: the batch's stores could otherwise alias them, and
+            // the compiler would reload them (and the history just written) for every pair.
+            const double* pos = p_.position.data()->data();
+            const double* rad = p_.radius.data();
+            const std::uint32_t* offsets = list_.offsets.data();
+            const std::uint32_t* partners = list_.partners.data();
+            History* hist = list_.history.data();
             std::size_t count = 0;  // a local, not b.size: no store-to-load chain between pairs
             for (std::size_t i = begin; i < end; ++i) {
-                const std::uint32_t first = list_.offsets[i], last = list_.offsets[i + 1];
+                const std::uint32_t first = offsets[i], last = offsets[i + 1];
                 if (count + (last - first) > ContactBatch::capacity) {
                     b.size = count;
                     evaluate_batch(b);
                     accumulate_batch(b, end, spill_f, spill_t);
                     count = 0;
                 }
-                const Vec3 xi = p_.position[i];
-                const double ri = p_.radius[i];
+                const double xi = pos[3 * i], yi = pos[3 * i + 1], zi = pos[3 * i + 2];
+                const double ri = rad[i];
                 for (std::uint32_t k = first; k < last; ++k) {
                     // Branch-free: every candidate is written at the batch's end, and the end
                     // moves on only for a touching pair (touching or not is a coin toss for the
                     // branch predictor in a dense bed).
-                    const std::uint32_t j = list_.partners[k];
-                    const double* xj = p_.position[j].data();
-                    const double dx = xi.x() - xj[0], dy = xi.y() - xj[1], dz = xi.z() - xj[2];
-                    const double rsum = ri + p_.radius[j];
+                    const std::uint32_t j = partners[k];
+                    const double dx = xi - pos[3 * j], dy = yi - pos[3 * j + 1], dz = zi - pos[3 * j + 2];
+                    const double rsum = ri + rad[j];
                     const double dist2 = dx * dx + dy * dy + dz * dz;
                     const bool touching = dist2 < rsum * rsum;
-                    History& h = list_.history[k];
+                    History& h = hist[k];
                     const double keep = touching ? 1.0 : 0.0;  // a separated pair forgets its history
-                    h.shear *= keep;  // (measured: faster than a branch that writes only on separation)
+                    // (measured: faster than a branch that writes only on separation)
+                    const double sx = keep * h.shear.x(), sy = keep * h.shear.y(), sz = keep * h.shear.z();
+                    h.shear = Vec3(sx, sy, sz);
                     if constexpr (rolling_has_history)
                         if (!touching) h.rolling.reset();
                     const std::size_t c = count;
@@ -661,9 +705,9 @@ private:
                     b.dx[c] = dx;
                     b.dy[c] = dy;
                     b.dz[c] = dz;
-                    b.sx[c] = h.shear.x();
-                    b.sy[c] = h.shear.y();
-                    b.sz[c] = h.shear.z();
+                    b.sx[c] = sx;
+                    b.sy[c] = sy;
+                    b.sz[c] = sz;
                     if constexpr (rolling_has_history) {
                         RollingScalars rs{};
                         h.rolling.load(rs);
