@@ -89,7 +89,6 @@ public:
             grainflow::detail::fail("Lacey sampling grid of {} cells is too large; use a larger cell than {} m", cells,
                                     p.cell);
         total_.assign(cells, 0);
-        reference_.assign(cells, 0);
         weight_.assign(cells, 0.0);
         weight_ref_.assign(cells, 0.0);
         if (p.reference_species) ref_species_ = *p.reference_species;
@@ -102,7 +101,6 @@ public:
         if (!ref_species_) choose_reference(p);
         const std::uint32_t ref = ref_species_.value_or(0);
         touched_.clear();
-        std::size_t n_ref_all = 0;
         double w_all = 0.0, w_ref_all = 0.0;
         const double inv = 1.0 / params_.cell;
         for (std::size_t i = 0; i < p.size(); ++i) {
@@ -122,8 +120,6 @@ public:
             if (total_[k] == 0) touched_.push_back(k);
             ++total_[k];
             const bool is_ref = p.species[i] == ref;
-            reference_[k] += is_ref;
-            n_ref_all += is_ref;
             // Composition weight: particle volume (r^3; the constant 4/3 pi cancels) or 1.
             const double r_i = p.radius[i];
             const double w = params_.composition == Composition::volume ? r_i * r_i * r_i : 1.0;
@@ -134,7 +130,6 @@ public:
             ++r.particles;
         }
         r.reference_fraction = w_all > 0.0 ? w_ref_all / w_all : 0.0;
-        (void)n_ref_all;
         const double pm = r.reference_fraction;
         double sum_sq = 0.0;
         std::size_t sum_n = 0;
@@ -150,7 +145,6 @@ public:
                 ++r.rejected_cells;
             }
             total_[k] = 0;
-            reference_[k] = 0;
             weight_[k] = 0.0;
             weight_ref_[k] = 0.0;
         }
@@ -234,7 +228,7 @@ private:
     Vec3 lo_;
     std::array<std::size_t, 3> n_{1, 1, 1};
     std::optional<std::uint32_t> ref_species_{};
-    std::vector<std::uint32_t> total_, reference_;
+    std::vector<std::uint32_t> total_;
     std::vector<double> weight_, weight_ref_;  ///< composition weights per cell (volume or count)
     std::vector<std::size_t> touched_;
     std::vector<LaceyResult> results_;
