@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <string_view>
 #include <vector>
 
 namespace grainflow::analysis {
@@ -30,6 +31,37 @@ inline void check_window(double t_start, double t_end) {
     if (!(t_end >= t_start))
         grainflow::detail::fail("averaging window [{}, {}] s is empty; give t_start <= t_end", t_start, t_end);
 }
+
+/// Running moments per bin plus the sample count: the accumulator and the restart state shared
+/// by the profiles. `what` names the profile in the restore check's message.
+class BinnedMoments {
+public:
+    BinnedMoments(std::string_view what, std::size_t bins) : what_(what), bins_(bins) {}
+
+    void begin_sample() { ++samples_; }
+    void add(std::size_t bin, double x) { bins_[bin].add(x); }
+    const RunningMoments& operator[](std::size_t bin) const { return bins_[bin]; }
+    std::size_t samples() const { return samples_; }
+
+    /// Restart state (core/state.hpp): the running moments of every bin and the sample count.
+    template <class V>
+    void visit_state(V&& v) {
+        v("bins", bins_);
+        v("samples", samples_);
+    }
+    /// After visit_state restored the state: checks the bin count against the run's.
+    void after_restore(std::size_t expected_bins) const {
+        if (bins_.size() != expected_bins)
+            grainflow::detail::fail("{}: the checkpoint holds {} bins, this run has {}; restart with the "
+                                    "options of the run that wrote it",
+                                    what_, bins_.size(), expected_bins);
+    }
+
+private:
+    std::string_view what_;
+    std::vector<RunningMoments> bins_;
+    std::size_t samples_ = 0;
+};
 }  // namespace detail
 
 /// Radial profile of the time-averaged axial particle velocity: annular bins of equal width in
@@ -50,7 +82,7 @@ public:
         std::optional<std::uint32_t> species{};  ///< only this species (default: all)
     };
 
-    explicit RadialProfile(Params p) : p_(p), bins_(p.bins) {
+    explicit RadialProfile(Params p) : p_(p), moments_("radial profile", p.bins) {
         require_positive("radial profile r_max", p.r_max, "Give the column radius in metres");
         if (p.bins == 0) grainflow::detail::fail("radial profile needs at least 1 bin, got 0");
         detail::check_window(p.t_start, p.t_end);
@@ -58,7 +90,7 @@ public:
 
     void sample(double time, const particles::ParticleSet& p) {
         if (time < p_.t_start || time > p_.t_end) return;
-        ++samples_;
+        moments_.begin_sample();
         const double inv = static_cast<double>(p_.bins) / p_.r_max;
         for (std::size_t i = 0; i < p.size(); ++i) {
             const Vec3& x = p.position[i];
@@ -66,17 +98,17 @@ public:
             if (p_.species && p.species[i] != *p_.species) continue;
             const double r = std::hypot(x.x(), x.y());
             if (r > p_.r_max) continue;
-            bins_[std::min(static_cast<std::size_t>(r * inv), p_.bins - 1)].add(p.velocity[i].z());
+            moments_.add(std::min(static_cast<std::size_t>(r * inv), p_.bins - 1), p.velocity[i].z());
         }
     }
 
     std::size_t bins() const { return p_.bins; }
     double bin_centre(std::size_t k) const { return (static_cast<double>(k) + 0.5) * p_.r_max / p_.bins; }
     double mean_axial_velocity(std::size_t k) const {
-        return bins_[k].n ? bins_[k].mean : std::numeric_limits<double>::quiet_NaN();
+        return moments_[k].n ? moments_[k].mean : std::numeric_limits<double>::quiet_NaN();
     }
-    std::uint64_t count(std::size_t k) const { return bins_[k].n; }
-    std::size_t samples() const { return samples_; }
+    std::uint64_t count(std::size_t k) const { return moments_[k].n; }
+    std::size_t samples() const { return moments_.samples(); }
 
     /// Columns: r_lo_m,r_hi_m,r_centre_m,count,mean_axial_velocity_m_s.
     void write_csv(const std::filesystem::path& path) const {
@@ -91,21 +123,14 @@ public:
     /// Restart state (core/state.hpp): the running moments of every bin and the sample count.
     template <class V>
     void visit_state(V&& v) {
-        v("bins", bins_);
-        v("samples", samples_);
+        moments_.visit_state(v);
     }
     /// After visit_state restored the state: checks the bin count against the Params.
-    void after_restore() {
-        if (bins_.size() != p_.bins)
-            grainflow::detail::fail("radial profile: the checkpoint holds {} bins, this run has {}; restart with the "
-                                    "options of the run that wrote it",
-                                    bins_.size(), p_.bins);
-    }
+    void after_restore() { moments_.after_restore(p_.bins); }
 
 private:
     Params p_;
-    std::vector<detail::RunningMoments> bins_;
-    std::size_t samples_ = 0;
+    detail::BinnedMoments moments_;
 };
 
 /// Axial profile of the RMS axial particle velocity fluctuation, the study's
@@ -125,7 +150,7 @@ public:
         std::optional<std::uint32_t> species{};
     };
 
-    explicit AxialProfile(Params p) : p_(p), bins_(p.bins) {
+    explicit AxialProfile(Params p) : p_(p), moments_("axial profile", p.bins) {
         if (!(std::isfinite(p.z_min) && std::isfinite(p.z_max) && p.z_max > p.z_min))
             grainflow::detail::fail("axial profile range [{}, {}] m is empty; give z_min < z_max", p.z_min, p.z_max);
         if (p.bins == 0) grainflow::detail::fail("axial profile needs at least 1 bin, got 0");
@@ -134,13 +159,13 @@ public:
 
     void sample(double time, const particles::ParticleSet& p) {
         if (time < p_.t_start || time > p_.t_end) return;
-        ++samples_;
+        moments_.begin_sample();
         const double inv = static_cast<double>(p_.bins) / (p_.z_max - p_.z_min);
         for (std::size_t i = 0; i < p.size(); ++i) {
             const double z = p.position[i].z();
             if (!(z >= p_.z_min && z <= p_.z_max)) continue;
             if (p_.species && p.species[i] != *p_.species) continue;
-            bins_[std::min(static_cast<std::size_t>((z - p_.z_min) * inv), p_.bins - 1)].add(p.velocity[i].z());
+            moments_.add(std::min(static_cast<std::size_t>((z - p_.z_min) * inv), p_.bins - 1), p.velocity[i].z());
         }
     }
 
@@ -149,13 +174,13 @@ public:
         return p_.z_min + (static_cast<double>(k) + 0.5) * (p_.z_max - p_.z_min) / p_.bins;
     }
     double rms_fluctuation(std::size_t k) const {
-        return bins_[k].n ? std::sqrt(bins_[k].variance()) : std::numeric_limits<double>::quiet_NaN();
+        return moments_[k].n ? std::sqrt(moments_[k].variance()) : std::numeric_limits<double>::quiet_NaN();
     }
     double mean_axial_velocity(std::size_t k) const {
-        return bins_[k].n ? bins_[k].mean : std::numeric_limits<double>::quiet_NaN();
+        return moments_[k].n ? moments_[k].mean : std::numeric_limits<double>::quiet_NaN();
     }
-    std::uint64_t count(std::size_t k) const { return bins_[k].n; }
-    std::size_t samples() const { return samples_; }
+    std::uint64_t count(std::size_t k) const { return moments_[k].n; }
+    std::size_t samples() const { return moments_.samples(); }
 
     /// Columns: z_lo_m,z_hi_m,z_centre_m,count,mean_axial_velocity_m_s,rms_axial_velocity_fluctuation_m_s.
     void write_csv(const std::filesystem::path& path) const {
@@ -170,21 +195,14 @@ public:
     /// Restart state (core/state.hpp): the running moments of every bin and the sample count.
     template <class V>
     void visit_state(V&& v) {
-        v("bins", bins_);
-        v("samples", samples_);
+        moments_.visit_state(v);
     }
     /// After visit_state restored the state: checks the bin count against the Params.
-    void after_restore() {
-        if (bins_.size() != p_.bins)
-            grainflow::detail::fail("axial profile: the checkpoint holds {} bins, this run has {}; restart with the "
-                                    "options of the run that wrote it",
-                                    bins_.size(), p_.bins);
-    }
+    void after_restore() { moments_.after_restore(p_.bins); }
 
 private:
     Params p_;
-    std::vector<detail::RunningMoments> bins_;
-    std::size_t samples_ = 0;
+    detail::BinnedMoments moments_;
 };
 
 static_assert(ParticleAnalyser<RadialProfile>);
