@@ -234,29 +234,30 @@ private:
 
     /// Fluid velocity at every particle, into fluid_at_particle_.
     void sample_fluid_velocity() {
-        const auto& p = dem_.particles();
-        const std::size_t n = p.size();
-        fluid_at_particle_.resize(n);
-        if (settings_.fluid_sampling == FluidSampling::mapping_weights) {
-            fluid_.cell_velocities(cell_velocity_);
-            mapping_.template sample_at_particles<Vec3>(cell_velocity_, fluid_at_particle_);
-        } else {
-#pragma omp parallel for schedule(static) num_threads(dem_.threads())
-            for (std::size_t i = 0; i < n; ++i) fluid_at_particle_[i] = fluid_.velocity_at(p.position[i]);
-        }
+        sample_at_particles([this](std::vector<Vec3>& c) { fluid_.cell_velocities(c); },
+                            [this](const Vec3& x) { return fluid_.velocity_at(x); }, cell_velocity_, fluid_at_particle_);
     }
 
     /// grad p at every particle, into gradp_at_particle_.
     void sample_pressure_gradient() {
+        sample_at_particles([this](std::vector<Vec3>& c) { fluid_.cell_pressure_gradients(c); },
+                            [this](const Vec3& x) { return fluid_.pressure_gradient_at(x); }, cell_gradp_,
+                            gradp_at_particle_);
+    }
+
+    /// A fluid vector field at every particle: from its cell values (`fill_cells`) through the
+    /// mapping's own weights, or at the particle's centre (`at_point`), as the settings say.
+    template <class FillCells, class AtPoint>
+    void sample_at_particles(FillCells fill_cells, AtPoint at_point, std::vector<Vec3>& cells, std::vector<Vec3>& out) {
         const auto& p = dem_.particles();
         const std::size_t n = p.size();
-        gradp_at_particle_.resize(n);
+        out.resize(n);
         if (settings_.fluid_sampling == FluidSampling::mapping_weights) {
-            fluid_.cell_pressure_gradients(cell_gradp_);
-            mapping_.template sample_at_particles<Vec3>(cell_gradp_, gradp_at_particle_);
+            fill_cells(cells);
+            mapping_.template sample_at_particles<Vec3>(cells, out);
         } else {
 #pragma omp parallel for schedule(static) num_threads(dem_.threads())
-            for (std::size_t i = 0; i < n; ++i) gradp_at_particle_[i] = fluid_.pressure_gradient_at(p.position[i]);
+            for (std::size_t i = 0; i < n; ++i) out[i] = at_point(p.position[i]);
         }
     }
 
