@@ -46,7 +46,10 @@ struct PisoSettings {
     double mass_balance_tolerance = 1e-9;
     int max_pressure_iterations = 1000;
     int max_velocity_sweeps = 1000;
-    double courant_warning = 0.5;  ///< above this a step warns once (stderr) and flags its statistics
+    /// Above this a step warns once (stderr) and flags its statistics. It sits above the
+    /// coupling's sub-step target (CouplingSettings::max_courant, 0.5), which is met through a
+    /// prediction from the last step: its small misses (0.501) are not worth a warning.
+    double courant_warning = 0.6;
     double courant_limit = 1.0;    ///< above this a step throws run_error; set to infinity to allow
     bool momentum_predictor = true;
     /// The viscous term in full, div(af tau) with tau = mu (grad u + grad u^T) - 2/3 mu div(u) I:
