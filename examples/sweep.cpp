@@ -72,7 +72,8 @@ struct Run {
 int main(int argc, char** argv) {
     return app::run_program(argc, argv, [](int argc, char** argv) {
         // The sweep's own options; every other argument passes to the bed program unchanged.
-        const std::set<std::string> own{"medium", "us-over-umf-list", "jobs", "out", "help", "keep-going"};
+        const std::set<std::string> own{"medium", "us-over-umf-list", "jobs", "out", "help", "keep-going", "collect"};
+        const std::set<std::string> own_flags{"help", "keep-going", "collect"};
         std::vector<char*> own_argv{argv[0]};
         std::vector<std::string> forwarded;
         for (int i = 1; i < argc; ++i) {
@@ -81,7 +82,7 @@ int main(int argc, char** argv) {
             if (t == "-h") name = "help";
             if (own.count(name)) {
                 own_argv.push_back(argv[i]);
-                if (t.find('=') == std::string::npos && name != "help" && name != "keep-going" && i + 1 < argc)
+                if (t.find('=') == std::string::npos && !own_flags.count(name) && i + 1 < argc)
                     own_argv.push_back(argv[++i]);
                 continue;
             }
@@ -105,11 +106,13 @@ int main(int argc, char** argv) {
         opt.add_string("out", "results/sweep", "output directory: DIR/<medium>_<x>/ per run, DIR/sweep.csv, "
                                                "DIR/sweep_summary.json");
         opt.add_flag("keep-going", "collect the runs that succeeded when some fail (default: exit code 1 if any failed)");
+        opt.add_flag("collect", "run nothing: collect the runs already in DIR/<medium>_<x>/ (made one by one, or "
+                                "continued with --restart) into sweep.csv and sweep_summary.json");
         if (!opt.parse(static_cast<int>(own_argv.size()), own_argv.data())) return 0;
 
         const std::string medium = opt.text("medium");
         const fs::path bin = program_dir(argv[0]) / (medium == "water" ? "water_bed" : "air_bed");
-        if (!fs::exists(bin))
+        if (!opt.flag("collect") && !fs::exists(bin))
             grainflow::detail::fail("sweep needs {} next to it ({} not found); build the target {}", bin.filename().string(),
                                     bin.string(), bin.filename().string());
         std::vector<double> xs = opt.real_list("us-over-umf-list");
@@ -122,6 +125,11 @@ int main(int argc, char** argv) {
         const auto jobs = static_cast<std::size_t>(opt.integer("jobs"));
         const fs::path out = opt.text("out");
 
+        const bool collect = opt.flag("collect");
+        if (collect && !forwarded.empty())
+            grainflow::detail::fail("--collect runs nothing, so {} has no effect; give --collect with --medium, "
+                                    "--us-over-umf-list and --out only",
+                                    forwarded.front());
         std::string common;
         for (const auto& a : forwarded) common += " " + quote(a);
         const bool threads_given = std::any_of(forwarded.begin(), forwarded.end(), [](const std::string& a) {
@@ -132,48 +140,65 @@ int main(int argc, char** argv) {
             common += fmt::format(" --threads {}", std::max<std::size_t>(1, cores / std::min(jobs, xs.size())));
         }
 
-        // Check every forwarded option once before anything runs.
-        fs::create_directories(out);
-        const std::string check = fmt::format("{} --dry-run --us-over-umf {} --out {}{} > {} 2>&1", quote(bin.string()),
-                                              app::format_number(xs.front()), quote((out / "check").string()), common,
-                                              quote((out / "check.log").string()));
-        if (run_command(check) != 0)
-            grainflow::detail::fail("{} refused the options passed to it: {}", bin.filename().string(),
-                                    io::read_file(out / "check.log"));
-        fs::remove(out / "check.log");
-
         std::vector<Run> runs;
         for (double x : xs) runs.push_back({x, out / fmt::format("{}_{}", medium, tag(x))});
-        fmt::print("sweep: {} runs of {} (Us/Umf = {}), {} at a time, into {}\n", runs.size(), bin.filename().string(),
-                   [&] {
-                       std::string s;
-                       for (double x : xs) s += (s.empty() ? "" : ", ") + app::format_number(x);
-                       return s;
-                   }(),
-                   jobs, out.string());
-        std::fflush(stdout);
-        std::atomic<std::size_t> next{0};
-        std::mutex print;
-        auto worker = [&] {
-            for (std::size_t k; (k = next++) < runs.size();) {
-                Run& r = runs[k];
-                fs::create_directories(r.dir);
-                const std::string cmd = fmt::format("{} --us-over-umf {} --out {}{} > {} 2>&1", quote(bin.string()),
-                                                    app::format_number(r.x), quote(r.dir.string()), common,
-                                                    quote((r.dir / "log.txt").string()));
-                const auto t0 = std::chrono::steady_clock::now();
-                r.exit_code = run_command(cmd);
-                const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-                std::lock_guard lock(print);
-                fmt::print("  Us/Umf = {}: {} in {:.0f} s{}\n", app::format_number(r.x),
-                           r.exit_code == 0 ? "done" : fmt::format("FAILED (exit code {})", r.exit_code), wall,
-                           r.exit_code == 0 ? "" : fmt::format(", see {}", (r.dir / "log.txt").string()));
-                std::fflush(stdout);
+        if (collect) {
+            for (const auto& r : runs) {
+                if (!fs::exists(r.dir / "summary.json"))
+                    grainflow::detail::fail("--collect: {} does not exist; run Us/Umf = {} first (or leave it out of "
+                                            "--us-over-umf-list)",
+                                            (r.dir / "summary.json").string(), app::format_number(r.x));
+                const auto j = io::FlatJson::read(r.dir / "summary.json");
+                const double x = j.number("us_over_umf");
+                if (std::abs(x - r.x) > 1e-9 * r.x || j.string("medium") != medium)
+                    grainflow::detail::fail("--collect: {} holds a run in {} at Us/Umf = {}, not in {} at {}",
+                                            (r.dir / "summary.json").string(), j.string("medium"), app::format_number(x),
+                                            medium, app::format_number(r.x));
             }
-        };
-        std::vector<std::thread> pool;
-        for (std::size_t j = 0; j < std::min(jobs, runs.size()); ++j) pool.emplace_back(worker);
-        for (auto& t : pool) t.join();
+            for (auto& r : runs) r.exit_code = 0;
+            fmt::print("sweep: collecting {} runs of {} in {}\n", runs.size(), bin.filename().string(), out.string());
+        } else {
+            // Check every forwarded option once before anything runs.
+            fs::create_directories(out);
+            const std::string check = fmt::format("{} --dry-run --us-over-umf {} --out {}{} > {} 2>&1", quote(bin.string()),
+                                                  app::format_number(xs.front()), quote((out / "check").string()), common,
+                                                  quote((out / "check.log").string()));
+            if (run_command(check) != 0)
+                grainflow::detail::fail("{} refused the options passed to it: {}", bin.filename().string(),
+                                        io::read_file(out / "check.log"));
+            fs::remove(out / "check.log");
+
+            fmt::print("sweep: {} runs of {} (Us/Umf = {}), {} at a time, into {}\n", runs.size(), bin.filename().string(),
+                       [&] {
+                           std::string s;
+                           for (double x : xs) s += (s.empty() ? "" : ", ") + app::format_number(x);
+                           return s;
+                       }(),
+                       jobs, out.string());
+            std::fflush(stdout);
+            std::atomic<std::size_t> next{0};
+            std::mutex print;
+            auto worker = [&] {
+                for (std::size_t k; (k = next++) < runs.size();) {
+                    Run& r = runs[k];
+                    fs::create_directories(r.dir);
+                    const std::string cmd = fmt::format("{} --us-over-umf {} --out {}{} > {} 2>&1", quote(bin.string()),
+                                                        app::format_number(r.x), quote(r.dir.string()), common,
+                                                        quote((r.dir / "log.txt").string()));
+                    const auto t0 = std::chrono::steady_clock::now();
+                    r.exit_code = run_command(cmd);
+                    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+                    std::lock_guard lock(print);
+                    fmt::print("  Us/Umf = {}: {} in {:.0f} s{}\n", app::format_number(r.x),
+                               r.exit_code == 0 ? "done" : fmt::format("FAILED (exit code {})", r.exit_code), wall,
+                               r.exit_code == 0 ? "" : fmt::format(", see {}", (r.dir / "log.txt").string()));
+                    std::fflush(stdout);
+                }
+            };
+            std::vector<std::thread> pool;
+            for (std::size_t j = 0; j < std::min(jobs, runs.size()); ++j) pool.emplace_back(worker);
+            for (auto& t : pool) t.join();
+        }
 
         // Collect: one row per successful run, the summary's numeric keys in its own order.
         std::vector<std::pair<const Run*, io::FlatJson>> done;

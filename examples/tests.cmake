@@ -97,6 +97,18 @@ set_tests_properties("programs: sweep writes sweep.csv and sweep_summary.json" P
 add_test(NAME "programs: sweep.csv columns" COMMAND ${CMAKE_COMMAND} -E cat ${_sw}/sweep.csv)
 set_tests_properties("programs: sweep.csv columns" PROPERTIES FIXTURES_REQUIRED sweep_run
   PASS_REGULAR_EXPRESSION "^medium,us_over_umf,us,.*pressure_drop_mean_pa.*lacey_mean.*\nwater,1,.*\nwater,3,")
+# --collect gathers the runs already made (here the fixture's) without running them again.
+add_test(NAME "programs: sweep --collect gathers existing runs"
+         COMMAND sweep --medium water --us-over-umf-list 1,3 --collect --out ${_sw})
+set_tests_properties("programs: sweep --collect gathers existing runs" PROPERTIES FIXTURES_REQUIRED sweep_run
+  PASS_REGULAR_EXPRESSION "collecting 2 runs.*sweep: 2 runs -> ")
+add_test(NAME "programs: sweep --collect refuses a run that is not there"
+         COMMAND sweep --medium water --us-over-umf-list 1,2 --collect --out ${_sw})
+set_tests_properties("programs: sweep --collect refuses a run that is not there" PROPERTIES FIXTURES_REQUIRED sweep_run
+  PASS_REGULAR_EXPRESSION "error: --collect: .*water_2/summary.json does not exist")
+add_test(NAME "programs: sweep --collect refuses bed options" COMMAND sweep --collect --end-time 1)
+set_tests_properties("programs: sweep --collect refuses bed options" PROPERTIES
+  PASS_REGULAR_EXPRESSION "error: --collect runs nothing, so --end-time has no effect")
 add_test(NAME "programs: sweep refuses --us" COMMAND sweep --us 0.1)
 set_tests_properties("programs: sweep refuses --us" PROPERTIES PASS_REGULAR_EXPRESSION "error: --us cannot be given to sweep")
 

@@ -474,3 +474,23 @@ TEST_CASE("analysis restart: a checkpoint of other options is refused, naming th
         CHECK_THROWS_WITH(load(b, dir / "bed_height.h5"), Catch::Contains("'pressure_drop'"));
     }
 }
+
+TEST_CASE("analysis CSV: a file is replaced whole or not at all") {
+    const auto dir = scratch("csv_whole");
+    const auto path = dir / "series.csv";
+    {
+        analysis::detail::CsvFile f(path, "t_s,value");
+        f << 0.5 << ',' << 1.25 << '\n';
+        f.close();
+    }
+    REQUIRE(slurp(path) == "t_s,value\n0.5,1.25\n");
+    {
+        analysis::detail::CsvFile f(path, "t_s,value");
+        f << 1.0 << ',';  // a write_csv that throws here never reaches close()
+        // A reader during the write sees the previous file, not the half-written one.
+        CHECK(slurp(path) == "t_s,value\n0.5,1.25\n");
+    }
+    CHECK(slurp(path) == "t_s,value\n0.5,1.25\n");
+    // The temporary went with the writer: the directory holds the one file.
+    CHECK(std::distance(std::filesystem::directory_iterator(dir), std::filesystem::directory_iterator()) == 1);
+}
