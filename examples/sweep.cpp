@@ -111,8 +111,9 @@ int main(int argc, char** argv) {
         if (!opt.parse(static_cast<int>(own_argv.size()), own_argv.data())) return 0;
 
         const std::string medium = opt.text("medium");
+        const bool collect = opt.flag("collect");
         const fs::path bin = program_dir(argv[0]) / (medium == "water" ? "water_bed" : "air_bed");
-        if (!opt.flag("collect") && !fs::exists(bin))
+        if (!collect && !fs::exists(bin))
             grainflow::detail::fail("sweep needs {} next to it ({} not found); build the target {}", bin.filename().string(),
                                     bin.string(), bin.filename().string());
         std::vector<double> xs = opt.real_list("us-over-umf-list");
@@ -125,7 +126,6 @@ int main(int argc, char** argv) {
         const auto jobs = static_cast<std::size_t>(opt.integer("jobs"));
         const fs::path out = opt.text("out");
 
-        const bool collect = opt.flag("collect");
         if (collect && !forwarded.empty())
             grainflow::detail::fail("--collect runs nothing, so {} has no effect; give --collect with --medium, "
                                     "--us-over-umf-list and --out only",

@@ -662,9 +662,10 @@ app::Options continued_options(const app::Options& given, const char* name, cons
     {   // water_bed and air_bed differ in their default medium: a run continues with its own program.
         const auto file = io::h5::File::open(path, io::h5::File::Access::read_only, false);
         const auto group = file.open_group("program");
-        if (group.has_attribute("name") && group.attribute<std::string>("name") != name)
+        const std::string writer = group.has_attribute("name") ? group.attribute<std::string>("name") : name;
+        if (writer != name)
             grainflow::detail::fail("--restart {}: the checkpoint was written by {}; continue it with {}", path.string(),
-                                    group.attribute<std::string>("name"), group.attribute<std::string>("name"));
+                                    writer, writer);
     }
     std::vector<std::string> stored;
     for (std::size_t pos = 0; pos < ps.arguments.size();) {

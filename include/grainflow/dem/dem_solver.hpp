@@ -414,16 +414,10 @@ private:
         const Vec3 g = settings_.gravity;
 #pragma omp parallel for num_threads(threads_) schedule(static) reduction(max : max_move2) reduction(| : bad)
         for (std::size_t i = 0; i < n; ++i) {
-            if constexpr (ClosePrevious) {
-                p_.velocity[i] += half * p_.inverse_mass[i] * p_.force[i];
-                p_.angular_velocity[i] += half * p_.inverse_inertia[i] * p_.torque[i];
-            }
-            p_.velocity[i] += half * p_.inverse_mass[i] * p_.force[i];
-            p_.angular_velocity[i] += half * p_.inverse_inertia[i] * p_.torque[i];
+            if constexpr (ClosePrevious) half_kick(i, half);
+            half_kick(i, half);
             p_.position[i] += dt * p_.velocity[i];
-            // The force is spent: start the next one here, saving compute_forces a pass.
-            p_.force[i] = p_.mass[i] * g + p_.fluid_force[i];
-            p_.torque[i].setZero();
+            set_base_force(i, g);  // the force is spent: start the next one, saving compute_forces a pass
             max_move2 = std::max(max_move2, (p_.position[i] - reference_position_[i]).squaredNorm());
             // A non-finite velocity makes the position non-finite in this same drift.
             if (settings_.check_particles)
@@ -441,16 +435,24 @@ private:
         ++steps_;
     }
 
+    /// v += dt/2 F/m and omega += dt/2 T/I of particle i (velocity Verlet's half-kick).
+    void half_kick(std::size_t i, double half) {
+        p_.velocity[i] += half * p_.inverse_mass[i] * p_.force[i];
+        p_.angular_velocity[i] += half * p_.inverse_inertia[i] * p_.torque[i];
+    }
+    /// The part of particle i's force that is not contacts: gravity and the held fluid force.
+    void set_base_force(std::size_t i, const Vec3& g) {
+        p_.force[i] = p_.mass[i] * g + p_.fluid_force[i];
+        p_.torque[i].setZero();
+    }
+
     /// The closing half-kick of the last step of a run.
     void closing_kick() {
         const auto t0 = std::chrono::steady_clock::now();
         const double half = 0.5 * settings_.time_step;
         const std::size_t n = p_.size();
 #pragma omp parallel for num_threads(threads_) schedule(static)
-        for (std::size_t i = 0; i < n; ++i) {
-            p_.velocity[i] += half * p_.inverse_mass[i] * p_.force[i];
-            p_.angular_velocity[i] += half * p_.inverse_inertia[i] * p_.torque[i];
-        }
+        for (std::size_t i = 0; i < n; ++i) half_kick(i, half);
         timings_.integrate += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     }
 
@@ -658,10 +660,7 @@ private:
             std::fill(spill_force_[t].begin(), spill_force_[t].end(), Vec3::Zero());
             std::fill(spill_torque_[t].begin(), spill_torque_[t].end(), Vec3::Zero());
             if (!base_forces_set)
-                for (std::size_t i = begin; i < end; ++i) {
-                    p_.force[i] = p_.mass[i] * g + p_.fluid_force[i];
-                    p_.torque[i].setZero();
-                }
+                for (std::size_t i = begin; i < end; ++i) set_base_force(i, g);
 #pragma omp barrier
             ContactBatch& b = *batches_[t];
             // Array pointers held in locals: the batch's stores could otherwise alias them, and
