@@ -1,4 +1,5 @@
-// Energy conservation, contact history across rebuilds and re-sorts, settled packings.
+// Energy conservation, contact history across rebuilds and re-sorts, settled packings, and a
+// particle with more neighbours than a force batch holds.
 #include "dem_test_util.hpp"
 #include <catch2/catch.hpp>
 #include <grainflow/dem/contact/linear_spring_dashpot.hpp>
@@ -194,4 +195,44 @@ TEST_CASE("coordination number: 12 at the centre of an FCC cluster, 6 inside a s
                 sc.push_back(v);
             }
     CHECK(count_centre(sc) == 6u);
+}
+
+TEST_CASE("a sphere with more neighbours than a force batch holds feels every one of them", "[dem][physics]") {
+    // A 20 mm sphere carrying 300 spheres of 1 mm on its surface, each pressed in by the same
+    // overlap: every small sphere feels the Hertz force 4/3 E* sqrt(R* dn) dn along its normal
+    // (nothing moves: no damping, no tangential force), and the large one feels their sum with
+    // the opposite sign. The large sphere comes first, so all 300 pairs are in its list row.
+    const double big = 20e-3, small = 1e-3, overlap = 1e-5;
+    const Vec3 centre(-1e-3, -1e-3, 0.049);
+    const std::size_t count = 300;
+    particles::ParticleSet p;
+    p.add(centre, big, 2500, 0);
+    std::vector<Vec3> direction;
+    for (std::size_t k = 0; k < count; ++k) {  // Fibonacci points: spread evenly over the sphere
+        const double z = 1.0 - (2.0 * k + 1.0) / count, rho = std::sqrt(1.0 - z * z);
+        const double phi = static_cast<double>(k) * pi * (3.0 - std::sqrt(5.0));
+        direction.emplace_back(rho * std::cos(phi), rho * std::sin(phi), z);
+        p.add(centre + (big + small - overlap) * direction.back(), small, 2500, 0);
+    }
+    for (int threads : {1, 2}) {
+        auto s = settings(1e-7);
+        s.threads = threads;
+        s.sort_every = 0;
+        const auto species = glass_species(0.6, 0.3);
+        dem::DemSolver<> dem(p, species, geometry::Column::box(0.1, 0.1, 0.1), s);
+        REQUIRE(dem.neighbor_list().offsets[1] - dem.neighbor_list().offsets[0] >= count);
+        const double rstar = big * small / (big + small);
+        const double hertz = 4.0 / 3.0 * species.pair(0, 0).effective_youngs * std::sqrt(rstar * overlap) * overlap;
+        const auto& q = dem.particles();
+        Vec3 sum = Vec3::Zero();
+        for (std::size_t i = 0; i < q.size(); ++i) {
+            if (q.id[i] == 0) continue;
+            const Vec3& n = direction[q.id[i] - 1];
+            CHECK(q.force[i].dot(n) == Approx(hertz).epsilon(1e-6));
+            CHECK((q.force[i] - q.force[i].dot(n) * n).norm() < 1e-9 * hertz);
+            sum += q.force[i];
+        }
+        REQUIRE(q.id[0] == 0);
+        CHECK((q.force[0] + sum).norm() < 1e-9 * hertz * count);
+    }
 }

@@ -672,49 +672,56 @@ private:
             History* hist = list_.history.data();
             std::size_t count = 0;  // a local, not b.size: no store-to-load chain between pairs
             for (std::size_t i = begin; i < end; ++i) {
-                const std::uint32_t first = offsets[i], last = offsets[i + 1];
-                if (count + (last - first) > ContactBatch::capacity) {
-                    b.size = count;
-                    evaluate_batch(b);
-                    accumulate_batch(b, end, spill_f, spill_t);
-                    count = 0;
-                }
                 const double xi = pos[3 * i], yi = pos[3 * i + 1], zi = pos[3 * i + 2];
                 const double ri = rad[i];
-                for (std::uint32_t k = first; k < last; ++k) {
-                    // Branch-free: every candidate is written at the batch's end, and the end
-                    // moves on only for a touching pair (touching or not is a coin toss for the
-                    // branch predictor in a dense bed).
-                    const std::uint32_t j = partners[k];
-                    const double dx = xi - pos[3 * j], dy = yi - pos[3 * j + 1], dz = zi - pos[3 * j + 2];
-                    const double rsum = ri + rad[j];
-                    const double dist2 = dx * dx + dy * dy + dz * dz;
-                    const bool touching = dist2 < rsum * rsum;
-                    History& h = hist[k];
-                    const double keep = touching ? 1.0 : 0.0;  // a separated pair forgets its history
-                    // (measured: faster than a branch that writes only on separation)
-                    const double sx = keep * h.shear.x(), sy = keep * h.shear.y(), sz = keep * h.shear.z();
-                    h.shear = Vec3(sx, sy, sz);
-                    if constexpr (rolling_has_history)
-                        if (!touching) h.rolling.reset();
-                    const std::size_t c = count;
-                    b.i[c] = static_cast<std::uint32_t>(i);
-                    b.j[c] = j;
-                    b.k[c] = k;
-                    b.dx[c] = dx;
-                    b.dy[c] = dy;
-                    b.dz[c] = dz;
-                    b.sx[c] = sx;
-                    b.sy[c] = sy;
-                    b.sz[c] = sz;
-                    if constexpr (rolling_has_history) {
-                        RollingScalars rs{};
-                        h.rolling.load(rs);
-                        b.hx[c] = rs.hx;
-                        b.hy[c] = rs.hy;
-                        b.hz[c] = rs.hz;
+                // In chunks of a batch: a particle far larger than its neighbours can have more
+                // candidates than a batch holds (one chunk for the beads of the study).
+                for (std::uint32_t first = offsets[i], last_all = offsets[i + 1]; first < last_all;) {
+                    const std::uint32_t last =
+                        std::min<std::uint32_t>(last_all, first + static_cast<std::uint32_t>(ContactBatch::capacity));
+                    if (count + (last - first) > ContactBatch::capacity) {
+                        b.size = count;
+                        evaluate_batch(b);
+                        accumulate_batch(b, end, spill_f, spill_t);
+                        count = 0;
                     }
-                    count += touching;
+                    for (std::uint32_t k = first; k < last; ++k) {
+                        // Branch-free: every candidate is written at the batch's end, and the end
+                        // moves on only for a touching pair (touching or not is a coin toss for
+                        // the branch predictor in a dense bed).
+                        const std::uint32_t j = partners[k];
+                        const double dx = xi - pos[3 * j], dy = yi - pos[3 * j + 1], dz = zi - pos[3 * j + 2];
+                        const double rsum = ri + rad[j];
+                        const double dist2 = dx * dx + dy * dy + dz * dz;
+                        const bool touching = dist2 < rsum * rsum;
+                        History& h = hist[k];
+                        const double keep = touching ? 1.0 : 0.0;  // a separated pair forgets its history
+                        // (measured: faster than a branch that writes only on separation, and
+                        // than listing the pairs that separated to reset them afterwards)
+                        const double sx = keep * h.shear.x(), sy = keep * h.shear.y(), sz = keep * h.shear.z();
+                        h.shear = Vec3(sx, sy, sz);
+                        if constexpr (rolling_has_history)
+                            if (!touching) h.rolling.reset();
+                        const std::size_t c = count;
+                        b.i[c] = static_cast<std::uint32_t>(i);
+                        b.j[c] = j;
+                        b.k[c] = k;
+                        b.dx[c] = dx;
+                        b.dy[c] = dy;
+                        b.dz[c] = dz;
+                        b.sx[c] = sx;
+                        b.sy[c] = sy;
+                        b.sz[c] = sz;
+                        if constexpr (rolling_has_history) {
+                            RollingScalars rs{};
+                            h.rolling.load(rs);
+                            b.hx[c] = rs.hx;
+                            b.hy[c] = rs.hy;
+                            b.hz[c] = rs.hz;
+                        }
+                        count += touching;
+                    }
+                    first = last;
                 }
                 if (wall_mask_[i]) wall_contacts(i);
             }
