@@ -28,3 +28,10 @@ inline constexpr double sphere_volume(double radius) { return 4.0 / 3.0 * pi * r
 #else
 #define GRAINFLOW_INLINE inline
 #endif
+
+/// Asks the processor to fetch, for writing, the cache line at `address` ahead of its use.
+#if defined(__GNUC__)
+#define GRAINFLOW_PREFETCH_FOR_WRITE(address) __builtin_prefetch((address), 1)
+#else
+#define GRAINFLOW_PREFETCH_FOR_WRITE(address) ((void)(address))
+#endif

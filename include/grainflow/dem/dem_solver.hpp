@@ -503,21 +503,24 @@ private:
         for (int c = 0; c < count; ++c) {
             const std::uint32_t i = b.i[c], j = b.j[c];
             const double dist = std::sqrt(b.dx[c] * b.dx[c] + b.dy[c] * b.dy[c] + b.dz[c] * b.dz[c]);
-            const double inv = 1.0 / dist;
-            const double nx = b.dx[c] * inv, ny = b.dy[c] * inv, nz = b.dz[c] * inv;
             const double ri = rad[i], rj = rad[j], rsum = ri + rj;
+            const double mi = mass[i], mj = mass[j], msum = mi + mj;
+            // 1 / dist, R* = ri rj / (ri + rj) and m* = mi mj / (mi + mj) from one division: the
+            // divider is the kernel's narrowest unit.
+            const double q = 1.0 / (dist * rsum * msum);
+            const double inv = rsum * msum * q;
+            const double nx = b.dx[c] * inv, ny = b.dy[c] * inv, nz = b.dz[c] * inv;
             const double overlap = rsum - dist;
             const double cri = ri - 0.5 * overlap, crj = rj - 0.5 * overlap;
             const double wix = w[3 * i], wiy = w[3 * i + 1], wiz = w[3 * i + 2];
             const double wjx = w[3 * j], wjy = w[3 * j + 1], wjz = w[3 * j + 2];
             const double ax = cri * wix + crj * wjx, ay = cri * wiy + crj * wjy, az = cri * wiz + crj * wjz;
-            const double mi = mass[i], mj = mass[j];
             const particles::PairCoefficients& coeff = pairs[sp[i] * ns + sp[j]];
             ContactScalars cs{nx, ny, nz,
                               v[3 * i] - v[3 * j] - (ay * nz - az * ny),
                               v[3 * i + 1] - v[3 * j + 1] - (az * nx - ax * nz),
                               v[3 * i + 2] - v[3 * j + 2] - (ax * ny - ay * nx),
-                              overlap, ri * rj / rsum, mi * mj / (mi + mj),
+                              overlap, ri * rj * (dist * msum * q), mi * mj * (dist * rsum * q),
                               b.sx[c], b.sy[c], b.sz[c]};
             law_.compute(cs, coeff, dt);
             b.sx[c] = cs.sx;
@@ -659,9 +662,10 @@ private:
             Vec3* spill_t = spill_torque_[t].data();
             std::fill(spill_force_[t].begin(), spill_force_[t].end(), Vec3::Zero());
             std::fill(spill_torque_[t].begin(), spill_torque_[t].end(), Vec3::Zero());
+            // A thread writes only its own range's forces and its own spill buffer until the
+            // barrier below, so it starts without waiting for the others.
             if (!base_forces_set)
                 for (std::size_t i = begin; i < end; ++i) set_base_force(i, g);
-#pragma omp barrier
             ContactBatch& b = *batches_[t];
             // Array pointers held in locals: the batch's stores could otherwise alias them, and
             // the compiler would reload them (and the history just written) for every pair.
@@ -671,7 +675,15 @@ private:
             const std::uint32_t* partners = list_.partners.data();
             History* hist = list_.history.data();
             std::size_t count = 0;  // a local, not b.size: no store-to-load chain between pairs
+            const std::uint32_t* wall_mask = wall_mask_.data();
+            const History* wall_history = wall_history_.data();
+            const std::size_t nwalls = walls_.size();
             for (std::size_t i = begin; i < end; ++i) {
+                // The wall histories of the few particles near a wall are scattered through a
+                // large array: fetch them a few particles ahead.
+                constexpr std::size_t wall_lookahead = 8;
+                if (i + wall_lookahead < end && wall_mask[i + wall_lookahead])
+                    GRAINFLOW_PREFETCH_FOR_WRITE(wall_history + (i + wall_lookahead) * nwalls);
                 const double xi = pos[3 * i], yi = pos[3 * i + 1], zi = pos[3 * i + 2];
                 const double ri = rad[i];
                 // In chunks of a batch: a particle far larger than its neighbours can have more
