@@ -598,12 +598,15 @@ private:
         }
     }
 
+    /// The contact histories of particle i with each wall (wall_history_ holds them particle by particle).
+    History* wall_histories_of(std::size_t i) { return wall_history_.data() + i * walls_.size(); }
+
     /// Particle–wall contacts of particle i: the same law with the wall's radius and mass infinite.
     void wall_contacts(std::size_t i) {
         const std::size_t nplanes = walls_.planes.size(), nwalls = walls_.size();
         const Vec3 xi = p_.position[i];
         const double ri = p_.radius[i];
-        History* wh = wall_history_.data() + i * nwalls;
+        History* wh = wall_histories_of(i);
         const std::uint32_t mask = wall_mask_[i];
         for (std::size_t w = 0; w < nwalls; ++w) {
             if (!(mask & (1u << w))) continue;  // farther than the skin at the last rebuild
@@ -676,14 +679,12 @@ private:
             History* hist = list_.history.data();
             std::size_t count = 0;  // a local, not b.size: no store-to-load chain between pairs
             const std::uint32_t* wall_mask = wall_mask_.data();
-            const History* wall_history = wall_history_.data();
-            const std::size_t nwalls = walls_.size();
             for (std::size_t i = begin; i < end; ++i) {
                 // The wall histories of the few particles near a wall are scattered through a
                 // large array: fetch them a few particles ahead.
                 constexpr std::size_t wall_lookahead = 8;
                 if (i + wall_lookahead < end && wall_mask[i + wall_lookahead])
-                    GRAINFLOW_PREFETCH_FOR_WRITE(wall_history + (i + wall_lookahead) * nwalls);
+                    GRAINFLOW_PREFETCH_FOR_WRITE(wall_histories_of(i + wall_lookahead));
                 const double xi = pos[3 * i], yi = pos[3 * i + 1], zi = pos[3 * i + 2];
                 const double ri = rad[i];
                 // In chunks of a batch: a particle far larger than its neighbours can have more
@@ -735,7 +736,7 @@ private:
                     }
                     first = last;
                 }
-                if (wall_mask_[i]) wall_contacts(i);
+                if (wall_mask[i]) wall_contacts(i);
             }
             b.size = count;
             evaluate_batch(b);
