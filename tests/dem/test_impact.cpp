@@ -58,6 +58,30 @@ TEST_CASE("normal impact: measured restitution equals e within 1 %", "[dem][phys
     }
 }
 
+TEST_CASE("each species pair collides with its own restitution (pair coefficients looked up per contact)",
+          "[dem][physics]") {
+    particles::Material glass;
+    glass.restitution = 0.9;
+    glass.friction = 0.0;
+    particles::SpeciesTable species(std::vector<particles::Material>{glass, glass}, glass);
+    CHECK(species.uniform_pairs());
+    species.set_pair(0, 1, 0.3, 0.0, 0.0);  // as a LIGGGHTS peratomtypepair matrix
+    REQUIRE_FALSE(species.uniform_pairs());
+    // Two head-on impacts side by side in one run: species 0 on 0 (e = 0.9), 0 on 1 (e = 0.3).
+    particles::ParticleSet p;
+    p.add({-1.2 * r, -0.01, 0.05}, r, rho, 0, {v0, 0, 0});
+    p.add({1.2 * r, -0.01, 0.05}, r, rho, 0, {-v0, 0, 0});
+    p.add({-1.2 * r, 0.01, 0.05}, r, rho, 0, {v0, 0, 0});
+    p.add({1.2 * r, 0.01, 0.05}, r, rho, 1, {-v0, 0, 0});
+    dem::DemSolver<> dem(p, species, geometry::Column::box(0.04, 0.04, 0.1), settings(dt));
+    dem.run(20000);  // 4 ms: both contacts (about 10 us) long over
+    const auto& q = dem.particles();
+    std::vector<Vec3> velocity(4);  // by stable id: the solver re-sorts its arrays
+    for (std::size_t i = 0; i < q.size(); ++i) velocity[q.id[i]] = q.velocity[i];
+    CHECK((velocity[1] - velocity[0]).x() / (2 * v0) == Approx(0.9).epsilon(0.01));
+    CHECK((velocity[3] - velocity[2]).x() / (2 * v0) == Approx(0.3).epsilon(0.01));
+}
+
 TEST_CASE("elastic impact: Hertz contact duration within 2 % and peak overlap within 1 %", "[dem][physics]") {
     const particles::Material glass;
     const double estar = particles::mix(glass, glass).effective_youngs;

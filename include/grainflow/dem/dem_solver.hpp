@@ -490,6 +490,15 @@ private:
     /// Evaluates the contacts of a batch: a loop over independent contacts on plain arrays, so
     /// the compiler can vectorize it and the processor overlap the square roots of many contacts.
     void evaluate_batch(ContactBatch& b) {
+        if (species_.uniform_pairs())
+            evaluate_batch_with<true>(b);
+        else
+            evaluate_batch_with<false>(b);
+    }
+    /// `UniformPairs`: every pair has the coefficients of pair (0, 0), held in registers; the
+    /// per-contact lookup otherwise costs an eighth of the kernel's instructions (measured).
+    template <bool UniformPairs>
+    void evaluate_batch_with(ContactBatch& b) {
         const double dt = settings_.time_step;
         const double* v = p_.velocity.data()->data();
         const double* w = p_.angular_velocity.data()->data();
@@ -499,6 +508,7 @@ private:
         const particles::PairCoefficients* pairs = &species_.pair(0, 0);
         const std::size_t ns = species_.size();
         const int count = static_cast<int>(b.size);
+        const particles::PairCoefficients uniform = pairs[0];  // a copy: the batch's stores cannot alias it
 #pragma omp simd
         for (int c = 0; c < count; ++c) {
             const std::uint32_t i = b.i[c], j = b.j[c];
@@ -515,7 +525,7 @@ private:
             const double wix = w[3 * i], wiy = w[3 * i + 1], wiz = w[3 * i + 2];
             const double wjx = w[3 * j], wjy = w[3 * j + 1], wjz = w[3 * j + 2];
             const double ax = cri * wix + crj * wjx, ay = cri * wiy + crj * wjy, az = cri * wiz + crj * wjz;
-            const particles::PairCoefficients& coeff = pairs[sp[i] * ns + sp[j]];
+            const particles::PairCoefficients& coeff = UniformPairs ? uniform : pairs[sp[i] * ns + sp[j]];
             ContactScalars cs{nx, ny, nz,
                               v[3 * i] - v[3 * j] - (ay * nz - az * ny),
                               v[3 * i + 1] - v[3 * j + 1] - (az * nx - ax * nz),

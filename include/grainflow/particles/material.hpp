@@ -1,6 +1,7 @@
 #pragma once
 #include <grainflow/core/error.hpp>
 #include <grainflow/core/types.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -43,6 +44,8 @@ struct PairCoefficients {
     double sqrt_2e = 0.0;  ///< sqrt(2 E*)
     double sqrt_8g = 0.0;  ///< sqrt(8 G*)
     double damping = 0.0;  ///< -2 sqrt(5/6) beta, >= 0
+
+    bool operator==(const PairCoefficients&) const = default;
 
     void update_derived() {
         sqrt_2e = std::sqrt(2.0 * effective_youngs);
@@ -93,6 +96,10 @@ public:
     const Material& wall_material() const { return wall_; }
     const PairCoefficients& pair(std::size_t a, std::size_t b) const { return pairs_[a * size() + b]; }
     const PairCoefficients& wall(std::size_t a) const { return walls_[a]; }
+    /// True when every particle pair has the same coefficients (one material, or species that
+    /// differ only in size): the contact kernel then holds them in registers instead of
+    /// looking them up for each contact.
+    bool uniform_pairs() const { return uniform_pairs_; }
 
     /// Overrides restitution and friction of one pair (both orders).
     void set_pair(std::size_t a, std::size_t b, double restitution, double friction, double rolling_friction) {
@@ -104,6 +111,7 @@ public:
             c->rolling_friction = rolling_friction;
             c->update_derived();
         }
+        update_uniform();
     }
 
 private:
@@ -115,11 +123,16 @@ private:
             for (std::size_t b = 0; b < n; ++b) pairs_[a * n + b] = mix(materials_[a], materials_[b]);
             walls_[a] = mix(materials_[a], wall_);
         }
+        update_uniform();
+    }
+    void update_uniform() {
+        uniform_pairs_ = std::all_of(pairs_.begin(), pairs_.end(), [&](const PairCoefficients& c) { return c == pairs_[0]; });
     }
     std::vector<Material> materials_;
     Material wall_{};
     std::vector<PairCoefficients> pairs_;
     std::vector<PairCoefficients> walls_;
+    bool uniform_pairs_ = true;
 };
 
 }  // namespace grainflow::particles
