@@ -4,6 +4,8 @@
 #include <catch2/catch.hpp>
 #include <grainflow/dem/contact/linear_spring_dashpot.hpp>
 #include <grainflow/dem/packing.hpp>
+#include <limits>
+#include <stdexcept>
 
 using namespace grainflow;
 using grainflow::testing::glass_species;
@@ -140,6 +142,41 @@ TEST_CASE("a time step above the Rayleigh limit is refused with the limit in the
     CHECK(limit == Approx(1.23e-4).epsilon(0.01));  // physics.md: 1.23e-4 s for the paper's beads
     CHECK_THROWS_WITH(dem::DemSolver<>(p, glass_species(0.6), geometry::Column::box(0.02, 0.02, 0.02), settings(2e-4)),
                       Catch::Contains("above the Rayleigh limit"));
+}
+
+TEST_CASE("a particle wholly outside the cylinder or non-finite stops the run with its id and step", "[dem][input]") {
+    constexpr double r = 1.5e-3, rho = 2230.0, radius = 0.01;
+    auto make = [&] {
+        particles::ParticleSet p;
+        for (int k = 0; k < 4; ++k) p.add({-0.006 + 0.004 * k, 0.0, 0.01}, r, rho, 0);
+        p.add({0.0, radius - 0.9 * r, 0.03}, r, rho, 0);  // id 4: touching the wall from inside
+        return dem::DemSolver<>(p, glass_species(0.6), geometry::Column::cylinder(2 * radius, 0.05),
+                                settings(1e-6, gravity_vector()));
+    };
+    auto index_of = [](const particles::ParticleSet& p, std::uint64_t id) {
+        for (std::size_t i = 0; i < p.size(); ++i)
+            if (p.id[i] == id) return i;
+        throw std::runtime_error("no such id");
+    };
+    {
+        auto dem = make();
+        CHECK_NOTHROW(dem.run(10));
+        auto& p = dem.particles();
+        p.position[index_of(p, 3)] = Vec3(0.0, -(radius + 2 * r), 0.02);  // beyond the side wall
+        CHECK_THROWS_WITH(dem.step(), Catch::Contains("particle 3 left the column") && Catch::Contains("step 10"));
+    }
+    {
+        auto dem = make();
+        auto& p = dem.particles();
+        p.position[index_of(p, 1)].z() = -2 * r;  // below the bottom
+        CHECK_THROWS_WITH(dem.step(), Catch::Contains("particle 1 left the column"));
+    }
+    {
+        auto dem = make();
+        auto& p = dem.particles();
+        p.velocity[index_of(p, 2)].x() = std::numeric_limits<double>::quiet_NaN();
+        CHECK_THROWS_WITH(dem.step(), Catch::Contains("particle 2 became non-finite"));
+    }
 }
 
 TEST_CASE("the linear spring-dashpot restores the pair's restitution", "[dem][physics]") {

@@ -401,29 +401,69 @@ private:
     }
 
     /// The opening half-kick and the drift of a step, with the previous step's closing
-    /// half-kick first when `ClosePrevious`; then the rebuild test on the largest move.
+    /// half-kick first when `ClosePrevious` (both use the force at the current positions, so
+    /// they are one kick of dt); then the rebuild test on the largest move.
+    ///
+    /// On flat arrays through restrict-qualified locals, so that the loop vectorizes: through
+    /// the particle set's vectors the compiler reloads every array's address for each particle.
     template <bool ClosePrevious>
     void kick_drift() {
         const auto t0 = std::chrono::steady_clock::now();
         const double dt = settings_.time_step;
-        const double half = 0.5 * dt;
+        const double kick = ClosePrevious ? dt : 0.5 * dt;
         const std::size_t n = p_.size();
-        double max_move2 = 0.0;
-        int bad = 0;
         const double half_skin2 = 0.25 * settings_.skin * settings_.skin;
-        const Vec3 g = settings_.gravity;
-#pragma omp parallel for num_threads(threads_) schedule(static) reduction(max : max_move2) reduction(| : bad)
+        const double gx = settings_.gravity.x(), gy = settings_.gravity.y(), gz = settings_.gravity.z();
+        double* __restrict x = p_.position.data()->data();
+        double* __restrict v = p_.velocity.data()->data();
+        double* __restrict w = p_.angular_velocity.data()->data();
+        double* __restrict f = p_.force.data()->data();
+        double* __restrict tq = p_.torque.data()->data();
+        const double* __restrict held = p_.fluid_force.data()->data();
+        const double* __restrict x0 = reference_position_.data()->data();
+        const double* __restrict inv_m = p_.inverse_mass.data();
+        const double* __restrict inv_i = p_.inverse_inertia.data();
+        const double* __restrict m = p_.mass.data();
+        const double* __restrict rad = p_.radius.data();
+        // The column test of Column::contains(x, -r), without branches: a sphere is lost once
+        // wholly outside. A non-finite position fails every comparison, so it is caught too.
+        const bool cylinder = column_.is_cylinder();
+        const double lateral = cylinder ? column_.radius() : 0.5 * column_.width_x();
+        const double lateral_y = cylinder ? column_.radius() : 0.5 * column_.width_y();
+        const double height = column_.height();
+        const int cylinder_flag = cylinder ? 1 : 0;
+        double max_move2 = 0.0;
+        int lost = 0;
+#pragma omp parallel for simd num_threads(threads_) schedule(static) reduction(max : max_move2) reduction(| : lost)
         for (std::size_t i = 0; i < n; ++i) {
-            if constexpr (ClosePrevious) half_kick(i, half);
-            half_kick(i, half);
-            p_.position[i] += dt * p_.velocity[i];
-            set_base_force(i, g);  // the force is spent: start the next one, saving compute_forces a pass
-            max_move2 = std::max(max_move2, (p_.position[i] - reference_position_[i]).squaredNorm());
-            // A non-finite velocity makes the position non-finite in this same drift.
-            if (settings_.check_particles)
-                bad |= !p_.position[i].allFinite() || !column_.contains(p_.position[i], -p_.radius[i]);
+            const double km = kick * inv_m[i], ki = kick * inv_i[i];
+            const double vx = v[3 * i] + km * f[3 * i], vy = v[3 * i + 1] + km * f[3 * i + 1],
+                         vz = v[3 * i + 2] + km * f[3 * i + 2];
+            v[3 * i] = vx;
+            v[3 * i + 1] = vy;
+            v[3 * i + 2] = vz;
+            w[3 * i] += ki * tq[3 * i];
+            w[3 * i + 1] += ki * tq[3 * i + 1];
+            w[3 * i + 2] += ki * tq[3 * i + 2];
+            const double px = x[3 * i] + dt * vx, py = x[3 * i + 1] + dt * vy, pz = x[3 * i + 2] + dt * vz;
+            x[3 * i] = px;
+            x[3 * i + 1] = py;
+            x[3 * i + 2] = pz;
+            // The force is spent: start the next one (gravity and the held fluid force), saving
+            // compute_forces a pass.
+            f[3 * i] = m[i] * gx + held[3 * i];
+            f[3 * i + 1] = m[i] * gy + held[3 * i + 1];
+            f[3 * i + 2] = m[i] * gz + held[3 * i + 2];
+            tq[3 * i] = tq[3 * i + 1] = tq[3 * i + 2] = 0.0;
+            const double mx = px - x0[3 * i], my = py - x0[3 * i + 1], mz = pz - x0[3 * i + 2];
+            max_move2 = std::max(max_move2, mx * mx + my * my + mz * mz);
+            const double reach = lateral + rad[i], reach_y = lateral_y + rad[i];
+            const int in_cylinder = px * px + py * py <= reach * reach;
+            const int in_box = (std::abs(px) <= reach) & (std::abs(py) <= reach_y);
+            const int in_height = (pz >= -rad[i]) & (pz <= height + rad[i]);
+            lost |= 1 ^ (((cylinder_flag & in_cylinder) | ((1 ^ cylinder_flag) & in_box)) & in_height);
         }
-        if (bad) report_bad_particle();
+        if (lost && settings_.check_particles) report_bad_particle();
         timings_.integrate += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         if (max_move2 > half_skin2) rebuild();
     }
