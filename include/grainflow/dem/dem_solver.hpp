@@ -793,12 +793,17 @@ private:
             accumulate_batch(b, end, spill_f, spill_t);
             b.size = 0;
 #pragma omp barrier
-#pragma omp single
-            for (int s = 0; s < threads_; ++s) {
+            // Each thread adds the spilled forces that land in its own range. A thread spills only
+            // beyond its range, so the spills here come from the threads before it; they are added
+            // in thread order, for every particle the order a serial sum would take.
+            for (int s = 0; s < t; ++s) {
                 const std::size_t base = range_begin_[s + 1];
-                for (std::size_t k = 0; k < spill_force_[s].size(); ++k) {
-                    p_.force[base + k] += spill_force_[s][k];
-                    p_.torque[base + k] += spill_torque_[s][k];
+                const std::size_t lo = std::max(base, begin), hi = std::min(base + spill_force_[s].size(), end);
+                const Vec3* from_f = spill_force_[s].data();
+                const Vec3* from_t = spill_torque_[s].data();
+                for (std::size_t k = lo; k < hi; ++k) {
+                    p_.force[k] += from_f[k - base];
+                    p_.torque[k] += from_t[k - base];
                 }
             }
         }
