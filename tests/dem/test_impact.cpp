@@ -1,6 +1,7 @@
 // Normal and oblique impacts against Hertz theory and rigid-body kinematics.
 #include "dem_test_util.hpp"
 #include <catch2/catch.hpp>
+#include <cmath>
 
 using namespace grainflow;
 using grainflow::testing::glass_species;
@@ -48,7 +49,42 @@ Impact wall_impact(double e) {
     }
     return {dem.particles().velocity[0].z() / v0, t_end - t_start, peak};
 }
+
+// A sphere thrown radially outward at v0 onto the side wall of a cylinder, at azimuth `angle`
+// (no gravity): the wall is taken as flat at the contact (R* = r), as in LIGGGHTS.
+Impact cylinder_impact(double e, double angle) {
+    constexpr double column_radius = 0.02;
+    const Vec3 radial(std::cos(angle), std::sin(angle), 0.0);
+    particles::ParticleSet p;
+    p.add((column_radius - 1.2 * r) * radial + Vec3(0, 0, 0.05), r, rho, 0, v0 * radial);
+    dem::DemSolver<> dem(p, glass_species(e, 0.0), geometry::Column::cylinder(2 * column_radius, 0.1), settings(dt));
+    double t_start = -1, t_end = -1, peak = 0;
+    for (int s = 0; s < 20000 && t_end < 0; ++s) {
+        dem.step();
+        const Vec3 x = dem.particles().position[0];
+        const double overlap = r - (column_radius - std::hypot(x.x(), x.y()));
+        if (overlap > 0 && t_start < 0) t_start = dem.time();
+        if (overlap <= 0 && t_start >= 0) t_end = dem.time();
+        peak = std::max(peak, overlap);
+    }
+    return {-dem.particles().velocity[0].dot(radial) / v0, t_end - t_start, peak};
+}
 }  // namespace
+
+TEST_CASE("impact on a cylinder's side wall: restitution e within 1 %, Hertz duration within 2 %", "[dem][physics]") {
+    const particles::Material glass;
+    const double estar = particles::mix(glass, glass).effective_youngs;
+    const double m = rho * sphere_volume(r);
+    for (double angle : {0.0, 0.7, 2.5}) {  // radians: the normal along x and at two slants
+        INFO("azimuth " << angle);
+        CHECK(cylinder_impact(0.3, angle).restitution == Approx(0.3).epsilon(0.01));
+        CHECK(cylinder_impact(0.9, angle).restitution == Approx(0.9).epsilon(0.01));
+        const Impact elastic = cylinder_impact(1.0, angle);
+        CHECK(elastic.restitution == Approx(1.0).epsilon(1e-3));
+        CHECK(elastic.duration == Approx(dem::hertz_contact_time(estar, r, m, v0)).epsilon(0.02));
+        CHECK(elastic.peak_overlap == Approx(dem::hertz_peak_overlap(estar, r, m, v0)).epsilon(0.01));
+    }
+}
 
 TEST_CASE("normal impact: measured restitution equals e within 1 %", "[dem][physics]") {
     for (double e : {0.3, 0.6, 0.9}) {

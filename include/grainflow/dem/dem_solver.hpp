@@ -651,15 +651,38 @@ private:
     /// The contact histories of particle i with each wall (wall_history_ holds them particle by particle).
     History* wall_histories_of(std::size_t i) { return wall_history_.data() + i * walls_.size(); }
 
-    /// Particle–wall contacts of particle i: the same law with the wall's radius and mass infinite.
-    void wall_contacts(std::size_t i) {
+    /// Touching particle–wall contacts gathered for one batch (one per thread, reused), evaluated
+    /// in a vectorized loop as the pairs are: scalar, the square roots of one wall contact after
+    /// another made the walls cost several times a pair contact.
+    struct WallBatch {
+        static constexpr std::size_t capacity = 64;
+        std::uint32_t i[capacity], slot[capacity];  // slot: the contact's entry in wall_history_
+        double nx[capacity], ny[capacity], nz[capacity], gap[capacity];
+        double fx[capacity], fy[capacity], fz[capacity];
+        double tx[capacity], ty[capacity], tz[capacity];
+        double sx[capacity], sy[capacity], sz[capacity];  // tangential history, in and out
+        double hx[capacity], hy[capacity], hz[capacity];  // rolling history, in and out
+        std::size_t size = 0;
+    };
+
+    /// Adds particle i's touching wall contacts to the batch (evaluating the batch first when it
+    /// could not hold them all); the history of a wall it does not touch is reset. Without
+    /// branches on touching or not, as the pair gather: for a particle near a wall it is a coin
+    /// toss.
+    void gather_wall_contacts(std::size_t i, WallBatch& b) {
         const std::size_t nplanes = walls_.planes.size(), nwalls = walls_.size();
+        if (b.size + nwalls > WallBatch::capacity) {
+            evaluate_wall_batch(b);
+            accumulate_wall_batch(b);
+            b.size = 0;
+        }
         const Vec3 xi = p_.position[i];
         const double ri = p_.radius[i];
         History* wh = wall_histories_of(i);
-        const std::uint32_t mask = wall_mask_[i];
-        for (std::size_t w = 0; w < nwalls; ++w) {
-            if (!(mask & (1u << w))) continue;  // farther than the skin at the last rebuild
+        std::size_t count = b.size;
+        // The walls within the skin at the last rebuild.
+        for (std::uint32_t mask = wall_mask_[i]; mask != 0; mask &= mask - 1) {
+            const auto w = static_cast<std::size_t>(std::countr_zero(mask));
             double gap;
             Vec3 normal;
             if (w < nplanes) {
@@ -669,31 +692,118 @@ private:
             } else {
                 const auto& cyl = walls_.cylinders[w - nplanes];
                 const double dx = xi.x() - cyl.centre_x, dy = xi.y() - cyl.centre_y;
-                const double rho2 = dx * dx + dy * dy;
-                const double clear = cyl.radius - ri;
-                if (clear > 0.0 && rho2 <= clear * clear) {  // no contact: skip the square root
-                    gap = ri;
-                } else {
-                    const double rho = std::sqrt(rho2);
-                    gap = cyl.radius - rho;
-                    normal = rho > 0.0 ? Vec3(-dx / rho, -dy / rho, 0.0) : Vec3(1.0, 0.0, 0.0);
-                }
+                const double rho = std::sqrt(dx * dx + dy * dy);
+                gap = cyl.radius - rho;
+                const double inv = rho > 0.0 ? 1.0 / rho : 0.0;  // on the axis: any normal will do, it is far from the wall
+                normal = Vec3(rho > 0.0 ? -dx * inv : 1.0, -dy * inv, 0.0);
             }
-            if (gap >= ri) {
-                wh[w].reset();
-                continue;
+            const bool touching = gap < ri;
+            History& h = wh[w];
+            const double keep = touching ? 1.0 : 0.0;  // a wall it left forgets its history
+            const double sx = keep * h.shear.x(), sy = keep * h.shear.y(), sz = keep * h.shear.z();
+            h.shear = Vec3(sx, sy, sz);
+            if constexpr (rolling_has_history)
+                if (!touching) h.rolling.reset();
+            b.i[count] = static_cast<std::uint32_t>(i);
+            b.slot[count] = static_cast<std::uint32_t>(i * nwalls + w);
+            b.nx[count] = normal.x();
+            b.ny[count] = normal.y();
+            b.nz[count] = normal.z();
+            b.gap[count] = gap;
+            b.sx[count] = sx;
+            b.sy[count] = sy;
+            b.sz[count] = sz;
+            if constexpr (rolling_has_history) {
+                RollingScalars rs{};
+                h.rolling.load(rs);
+                b.hx[count] = rs.hx;
+                b.hy[count] = rs.hy;
+                b.hz[count] = rs.hz;
             }
-            const Vec3 wi = p_.angular_velocity[i];
-            ContactGeometry cg{normal, p_.velocity[i] - (gap * wi).cross(normal), ri - gap, ri, p_.mass[i]};
-            const auto& coeff = species_.wall(p_.species[i]);
-            const ContactResult res = evaluate(law_, cg, coeff, wh[w].shear, settings_.time_step);
-            RollingScalars rs{normal.x(), normal.y(), normal.z(), wi.x(), wi.y(), wi.z(), ri,
-                              res.normal_elastic, res.normal_total, res.normal_stiffness, coeff.rolling_friction};
-            wh[w].rolling.load(rs);
-            rolling_.compute(rs, settings_.time_step);
-            wh[w].rolling.store(rs);
-            p_.force[i] += res.force;
-            p_.torque[i] += Vec3(rs.tx, rs.ty, rs.tz) - gap * normal.cross(res.force);
+            count += touching;
+        }
+        b.size = count;
+    }
+
+    void evaluate_wall_batch(WallBatch& b) {
+        if (species_.uniform_walls())
+            evaluate_wall_batch_with<true>(b);
+        else
+            evaluate_wall_batch_with<false>(b);
+    }
+    /// The wall contacts of a batch: the pair kernel's law with R* = r and m* = m, the contact
+    /// point at `gap` from the centre along -n (`UniformWalls` as `UniformPairs` for the pairs).
+    template <bool UniformWalls>
+    void evaluate_wall_batch_with(WallBatch& b) {
+        const double dt = settings_.time_step;
+        const double* v = p_.velocity.data()->data();
+        const double* w = p_.angular_velocity.data()->data();
+        const double* rad = p_.radius.data();
+        const double* mass = p_.mass.data();
+        const std::uint32_t* sp = p_.species.data();
+        const particles::PairCoefficients* walls = &species_.wall(0);
+        const particles::PairCoefficients uniform = walls[0];  // a copy: the batch's stores cannot alias it
+        const int count = static_cast<int>(b.size);
+#pragma omp simd
+        for (int c = 0; c < count; ++c) {
+            const std::uint32_t i = b.i[c];
+            const double nx = b.nx[c], ny = b.ny[c], nz = b.nz[c], gap = b.gap[c];
+            const double ri = rad[i];
+            const double wx = w[3 * i], wy = w[3 * i + 1], wz = w[3 * i + 2];
+            const particles::PairCoefficients& coeff = UniformWalls ? uniform : walls[sp[i]];
+            // v_i - (gap w_i) x n: the velocity of the particle's surface at the contact.
+            ContactScalars cs{nx, ny, nz,
+                              v[3 * i] - gap * (wy * nz - wz * ny),
+                              v[3 * i + 1] - gap * (wz * nx - wx * nz),
+                              v[3 * i + 2] - gap * (wx * ny - wy * nx),
+                              ri - gap, ri, mass[i],
+                              b.sx[c], b.sy[c], b.sz[c]};
+            law_.compute(cs, coeff, dt);
+            b.sx[c] = cs.sx;
+            b.sy[c] = cs.sy;
+            b.sz[c] = cs.sz;
+            RollingScalars rs{nx, ny, nz, wx, wy, wz, ri, cs.normal_elastic, cs.normal_total, cs.normal_stiffness,
+                              coeff.rolling_friction};
+            if constexpr (rolling_has_history) {
+                rs.hx = b.hx[c];
+                rs.hy = b.hy[c];
+                rs.hz = b.hz[c];
+            }
+            rolling_.compute(rs, dt);
+            if constexpr (rolling_has_history) {
+                b.hx[c] = rs.hx;
+                b.hy[c] = rs.hy;
+                b.hz[c] = rs.hz;
+            }
+            b.fx[c] = cs.fx;
+            b.fy[c] = cs.fy;
+            b.fz[c] = cs.fz;
+            // Torque: the rolling torque and -gap n x F.
+            b.tx[c] = rs.tx - gap * (ny * cs.fz - nz * cs.fy);
+            b.ty[c] = rs.ty - gap * (nz * cs.fx - nx * cs.fz);
+            b.tz[c] = rs.tz - gap * (nx * cs.fy - ny * cs.fx);
+        }
+    }
+
+    /// Adds a wall batch's forces to its particles (all in the thread's own range) and stores the
+    /// histories.
+    void accumulate_wall_batch(const WallBatch& b) {
+        Vec3* force = p_.force.data();
+        Vec3* torque = p_.torque.data();
+        History* hist = wall_history_.data();
+        for (std::size_t c = 0; c < b.size; ++c) {
+            const std::uint32_t i = b.i[c];
+            force[i] += Vec3(b.fx[c], b.fy[c], b.fz[c]);
+            torque[i] += Vec3(b.tx[c], b.ty[c], b.tz[c]);
+            History& h = hist[b.slot[c]];
+            h.shear = Vec3(b.sx[c], b.sy[c], b.sz[c]);
+            if constexpr (rolling_has_history) {
+                RollingScalars rs{};
+                rs.hx = b.hx[c];
+                rs.hy = b.hy[c];
+                rs.hz = b.hz[c];
+                h.rolling.store(rs);
+            }
         }
     }
 
@@ -703,6 +813,8 @@ private:
         auto t0 = std::chrono::steady_clock::now();
         const Vec3 g = settings_.gravity;
         while (batches_.size() < static_cast<std::size_t>(threads_)) batches_.push_back(std::make_unique<ContactBatch>());
+        while (wall_batches_.size() < static_cast<std::size_t>(threads_))
+            wall_batches_.push_back(std::make_unique<WallBatch>());
 #pragma omp parallel num_threads(threads_)
         {
 #ifdef _OPENMP
@@ -720,6 +832,7 @@ private:
             if (!base_forces_set)
                 for (std::size_t i = begin; i < end; ++i) set_base_force(i, g);
             ContactBatch& b = *batches_[t];
+            WallBatch& wb = *wall_batches_[t];
             // Array pointers held in locals: the batch's stores could otherwise alias them, and
             // the compiler would reload them (and the history just written) for every pair.
             const double* pos = p_.position.data()->data();
@@ -786,12 +899,15 @@ private:
                     }
                     first = last;
                 }
-                if (wall_mask[i]) wall_contacts(i);
+                if (wall_mask[i]) gather_wall_contacts(i, wb);
             }
             b.size = count;
             evaluate_batch(b);
             accumulate_batch(b, end, spill_f, spill_t);
             b.size = 0;
+            evaluate_wall_batch(wb);
+            accumulate_wall_batch(wb);
+            wb.size = 0;
 #pragma omp barrier
             // Each thread adds the spilled forces that land in its own range. A thread spills only
             // beyond its range, so the spills here come from the threads before it; they are added
@@ -832,6 +948,7 @@ private:
     std::vector<std::size_t> range_begin_;
     std::vector<std::vector<Vec3>> spill_force_, spill_torque_;
     std::vector<std::unique_ptr<ContactBatch>> batches_;
+    std::vector<std::unique_ptr<WallBatch>> wall_batches_;
     std::vector<std::uint32_t> wall_mask_;
 };
 

@@ -100,6 +100,8 @@ public:
     /// differ only in size): the contact kernel then holds them in registers instead of
     /// looking them up for each contact.
     bool uniform_pairs() const { return uniform_pairs_; }
+    /// The same for the particle–wall coefficients of every species.
+    bool uniform_walls() const { return uniform_walls_; }
 
     /// Overrides restitution and friction of one pair (both orders).
     void set_pair(std::size_t a, std::size_t b, double restitution, double friction, double rolling_friction) {
@@ -127,12 +129,14 @@ private:
     }
     void update_uniform() {
         uniform_pairs_ = std::all_of(pairs_.begin(), pairs_.end(), [&](const PairCoefficients& c) { return c == pairs_[0]; });
+        uniform_walls_ = std::all_of(walls_.begin(), walls_.end(), [&](const PairCoefficients& c) { return c == walls_[0]; });
     }
     std::vector<Material> materials_;
     Material wall_{};
     std::vector<PairCoefficients> pairs_;
     std::vector<PairCoefficients> walls_;
     bool uniform_pairs_ = true;
+    bool uniform_walls_ = true;
 };
 
 }  // namespace grainflow::particles
