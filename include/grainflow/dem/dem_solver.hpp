@@ -514,16 +514,58 @@ private:
         }
     }
 
+    /// The histories of a batch's contacts as columns, in and out: tangential (s) and rolling (h).
+    template <std::size_t N>
+    struct HistoryColumns {
+        double sx[N], sy[N], sz[N];
+        double hx[N], hy[N], hz[N];
+        /// Contact c's history, the tangential part given (the gather has already zeroed a
+        /// separated contact's).
+        GRAINFLOW_INLINE void put(std::size_t c, double x, double y, double z, const History& h) {
+            sx[c] = x;
+            sy[c] = y;
+            sz[c] = z;
+            if constexpr (rolling_has_history) {
+                RollingScalars rs{};
+                h.rolling.load(rs);
+                hx[c] = rs.hx;
+                hy[c] = rs.hy;
+                hz[c] = rs.hz;
+            }
+        }
+        /// Writes contact c's history back.
+        GRAINFLOW_INLINE void take(std::size_t c, History& h) const {
+            h.shear = Vec3(sx[c], sy[c], sz[c]);
+            if constexpr (rolling_has_history) {
+                RollingScalars rs{};
+                load_rolling(c, rs);
+                h.rolling.store(rs);
+            }
+        }
+        GRAINFLOW_INLINE void load_rolling(std::size_t c, RollingScalars& rs) const {
+            if constexpr (rolling_has_history) {
+                rs.hx = hx[c];
+                rs.hy = hy[c];
+                rs.hz = hz[c];
+            }
+        }
+        GRAINFLOW_INLINE void store_rolling(std::size_t c, const RollingScalars& rs) {
+            if constexpr (rolling_has_history) {
+                hx[c] = rs.hx;
+                hy[c] = rs.hy;
+                hz[c] = rs.hz;
+            }
+        }
+    };
+
     /// Touching pairs gathered for one batch of the force loop (one per thread, reused).
-    struct ContactBatch {
+    struct ContactBatch : HistoryColumns<128> {
         static constexpr std::size_t capacity = 128;
         std::uint32_t i[capacity], j[capacity], k[capacity];  // k: the pair's list entry (history)
         double dx[capacity], dy[capacity], dz[capacity];
         double fx[capacity], fy[capacity], fz[capacity];
         double tix[capacity], tiy[capacity], tiz[capacity];
         double tjx[capacity], tjy[capacity], tjz[capacity];
-        double sx[capacity], sy[capacity], sz[capacity];  // tangential history, in and out
-        double hx[capacity], hy[capacity], hz[capacity];  // rolling history, in and out
         std::size_t size = 0;
     };
 
@@ -578,17 +620,9 @@ private:
             b.sz[c] = cs.sz;
             RollingScalars rs{nx, ny, nz, wix - wjx, wiy - wjy, wiz - wjz, cs.effective_radius,
                               cs.normal_elastic, cs.normal_total, cs.normal_stiffness, coeff.rolling_friction};
-            if constexpr (rolling_has_history) {
-                rs.hx = b.hx[c];
-                rs.hy = b.hy[c];
-                rs.hz = b.hz[c];
-            }
+            b.load_rolling(c, rs);
             rolling_.compute(rs, dt);
-            if constexpr (rolling_has_history) {
-                b.hx[c] = rs.hx;
-                b.hy[c] = rs.hy;
-                b.hz[c] = rs.hz;
-            }
+            b.store_rolling(c, rs);
             // Torque of the contact force about each centre: -c n x F.
             const double qx = ny * cs.fz - nz * cs.fy, qy = nz * cs.fx - nx * cs.fz, qz = nx * cs.fy - ny * cs.fx;
             b.fx[c] = cs.fx;
@@ -621,15 +655,7 @@ private:
                 ti.setZero();
                 current = i;
             }
-            History& h = hist[b.k[c]];
-            h.shear = Vec3(b.sx[c], b.sy[c], b.sz[c]);
-            if constexpr (rolling_has_history) {
-                RollingScalars rs{};
-                rs.hx = b.hx[c];
-                rs.hy = b.hy[c];
-                rs.hz = b.hz[c];
-                h.rolling.store(rs);
-            }
+            b.take(c, hist[b.k[c]]);
             const Vec3 f(b.fx[c], b.fy[c], b.fz[c]);
             fi += f;
             ti += Vec3(b.tix[c], b.tiy[c], b.tiz[c]);
@@ -654,14 +680,12 @@ private:
     /// Touching particle–wall contacts gathered for one batch (one per thread, reused), evaluated
     /// in a vectorized loop as the pairs are: scalar, the square roots of one wall contact after
     /// another made the walls cost several times a pair contact.
-    struct WallBatch {
+    struct WallBatch : HistoryColumns<64> {
         static constexpr std::size_t capacity = 64;
         std::uint32_t i[capacity], slot[capacity];  // slot: the contact's entry in wall_history_
         double nx[capacity], ny[capacity], nz[capacity], gap[capacity];
         double fx[capacity], fy[capacity], fz[capacity];
         double tx[capacity], ty[capacity], tz[capacity];
-        double sx[capacity], sy[capacity], sz[capacity];  // tangential history, in and out
-        double hx[capacity], hy[capacity], hz[capacity];  // rolling history, in and out
         std::size_t size = 0;
     };
 
@@ -710,16 +734,7 @@ private:
             b.ny[count] = normal.y();
             b.nz[count] = normal.z();
             b.gap[count] = gap;
-            b.sx[count] = sx;
-            b.sy[count] = sy;
-            b.sz[count] = sz;
-            if constexpr (rolling_has_history) {
-                RollingScalars rs{};
-                h.rolling.load(rs);
-                b.hx[count] = rs.hx;
-                b.hy[count] = rs.hy;
-                b.hz[count] = rs.hz;
-            }
+            b.put(count, sx, sy, sz, h);
             count += touching;
         }
         b.size = count;
@@ -764,17 +779,9 @@ private:
             b.sz[c] = cs.sz;
             RollingScalars rs{nx, ny, nz, wx, wy, wz, ri, cs.normal_elastic, cs.normal_total, cs.normal_stiffness,
                               coeff.rolling_friction};
-            if constexpr (rolling_has_history) {
-                rs.hx = b.hx[c];
-                rs.hy = b.hy[c];
-                rs.hz = b.hz[c];
-            }
+            b.load_rolling(c, rs);
             rolling_.compute(rs, dt);
-            if constexpr (rolling_has_history) {
-                b.hx[c] = rs.hx;
-                b.hy[c] = rs.hy;
-                b.hz[c] = rs.hz;
-            }
+            b.store_rolling(c, rs);
             b.fx[c] = cs.fx;
             b.fy[c] = cs.fy;
             b.fz[c] = cs.fz;
@@ -795,15 +802,7 @@ private:
             const std::uint32_t i = b.i[c];
             force[i] += Vec3(b.fx[c], b.fy[c], b.fz[c]);
             torque[i] += Vec3(b.tx[c], b.ty[c], b.tz[c]);
-            History& h = hist[b.slot[c]];
-            h.shear = Vec3(b.sx[c], b.sy[c], b.sz[c]);
-            if constexpr (rolling_has_history) {
-                RollingScalars rs{};
-                rs.hx = b.hx[c];
-                rs.hy = b.hy[c];
-                rs.hz = b.hz[c];
-                h.rolling.store(rs);
-            }
+            b.take(c, hist[b.slot[c]]);
         }
     }
 
@@ -885,16 +884,7 @@ private:
                         b.dx[c] = dx;
                         b.dy[c] = dy;
                         b.dz[c] = dz;
-                        b.sx[c] = sx;
-                        b.sy[c] = sy;
-                        b.sz[c] = sz;
-                        if constexpr (rolling_has_history) {
-                            RollingScalars rs{};
-                            h.rolling.load(rs);
-                            b.hx[c] = rs.hx;
-                            b.hy[c] = rs.hy;
-                            b.hz[c] = rs.hz;
-                        }
+                        b.put(c, sx, sy, sz, h);
                         count += touching;
                     }
                     first = last;
