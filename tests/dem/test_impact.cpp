@@ -149,6 +149,23 @@ TEST_CASE("a sphere launched sliding on a plane rolls without slip at 5/7 of its
     CHECK(q.angular_velocity[0].y() * r == Approx(q.velocity[0].x()).epsilon(0.005));
 }
 
+TEST_CASE("EPSD rolling resistance, once its spring saturates, decelerates a rolling sphere at 5/7 mu_r g",
+          "[dem][physics]") {
+    // At steady rolling the EPSD spring torque is capped at mu_r R* |Fn|, the constant torque's
+    // value, so the deceleration is the same; the spring's history is carried step to step.
+    const double mu_r = 0.02;
+    particles::ParticleSet p;
+    p.add({0, 0, r - 1.0e-6}, r, rho, 0, {v0, 0, 0}, {0, v0 / r, 0});
+    dem::DemSolver<dem::HertzMindlin, dem::rolling::ElasticPlasticSpringDashpot> dem(
+        p, glass_species(0.6, 0.3, mu_r), geometry::Column::box(0.2, 0.04, 0.02), settings(1e-6, gravity_vector()));
+    dem.run(20000);
+    const double t1 = dem.time(), v1 = dem.particles().velocity[0].x();
+    dem.run(100000);
+    const double t2 = dem.time(), v2 = dem.particles().velocity[0].x();
+    CHECK((v1 - v2) / (t2 - t1) == Approx(5.0 / 7.0 * mu_r * standard_gravity).epsilon(0.02));
+    CHECK(v2 > 0.0);
+}
+
 TEST_CASE("constant-torque rolling resistance decelerates a rolling sphere at 5/7 mu_r g", "[dem][physics]") {
     const double mu_r = 0.02;
     particles::ParticleSet p;
