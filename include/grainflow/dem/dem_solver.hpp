@@ -425,13 +425,9 @@ private:
         const double* __restrict inv_i = p_.inverse_inertia.data();
         const double* __restrict m = p_.mass.data();
         const double* __restrict rad = p_.radius.data();
-        // The column test of Column::contains(x, -r), without branches: a sphere is lost once
-        // wholly outside. A non-finite position fails every comparison, so it is caught too.
-        const bool cylinder = column_.is_cylinder();
-        const double lateral = cylinder ? column_.radius() : 0.5 * column_.width_x();
-        const double lateral_y = cylinder ? column_.radius() : 0.5 * column_.width_y();
-        const double height = column_.height();
-        const int cylinder_flag = cylinder ? 1 : 0;
+        // A sphere is lost once wholly outside; a non-finite position is never inside, so it
+        // is caught too. A copy, so that the compiler sees the column cannot change in the loop.
+        const geometry::Column column = column_;
         double max_move2 = 0.0;
         int lost = 0;
 #pragma omp parallel for simd num_threads(threads_) schedule(static) reduction(max : max_move2) reduction(| : lost)
@@ -457,11 +453,7 @@ private:
             tq[3 * i] = tq[3 * i + 1] = tq[3 * i + 2] = 0.0;
             const double mx = px - x0[3 * i], my = py - x0[3 * i + 1], mz = pz - x0[3 * i + 2];
             max_move2 = std::max(max_move2, mx * mx + my * my + mz * mz);
-            const double reach = lateral + rad[i], reach_y = lateral_y + rad[i];
-            const int in_cylinder = px * px + py * py <= reach * reach;
-            const int in_box = (std::abs(px) <= reach) & (std::abs(py) <= reach_y);
-            const int in_height = (pz >= -rad[i]) & (pz <= height + rad[i]);
-            lost |= 1 ^ (((cylinder_flag & in_cylinder) | ((1 ^ cylinder_flag) & in_box)) & in_height);
+            lost |= !column.contains(px, py, pz, -rad[i]);
         }
         if (lost && settings_.check_particles) report_bad_particle();
         timings_.integrate += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

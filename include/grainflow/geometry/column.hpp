@@ -57,18 +57,22 @@ public:
         return {{-0.5 * size_[0], -0.5 * size_[1], 0.0}, {0.5 * size_[0], 0.5 * size_[1], size_[2]}};
     }
 
-    /// True when the point (x, y) lies inside the cross-section, shrunk by `margin`.
+    /// True when the point (x, y) lies inside the cross-section, shrunk by `margin`. Written
+    /// without branches (both shapes tested, one chosen), so that a loop over particles that
+    /// calls it vectorizes; a non-finite point is never inside.
     bool contains_xy(double x, double y, double margin = 0.0) const {
-        if (is_cylinder()) {
-            const double r = radius() - margin;
-            return r > 0.0 && x * x + y * y <= r * r;
-        }
-        return std::abs(x) <= 0.5 * size_[0] - margin && std::abs(y) <= 0.5 * size_[1] - margin;
+        const double r = radius() - margin;
+        const bool in_circle = (r > 0.0) & (x * x + y * y <= r * r);
+        const bool in_rectangle = (std::abs(x) <= 0.5 * size_[0] - margin) & (std::abs(y) <= 0.5 * size_[1] - margin);
+        const bool cylinder = is_cylinder();
+        return (cylinder & in_circle) | (!cylinder & in_rectangle);
     }
-    /// True when a sphere of radius `margin` at p lies wholly inside the column.
-    bool contains(const Vec3& p, double margin = 0.0) const {
-        return contains_xy(p.x(), p.y(), margin) && p.z() >= margin && p.z() <= height() - margin;
+    /// True when a sphere of radius `margin` at (x, y, z) lies wholly inside the column (a
+    /// negative margin: when any part of a sphere of radius -margin is inside).
+    bool contains(double x, double y, double z, double margin) const {
+        return contains_xy(x, y, margin) & (z >= margin) & (z <= height() - margin);
     }
+    bool contains(const Vec3& p, double margin = 0.0) const { return contains(p.x(), p.y(), p.z(), margin); }
 
     /// The DEM walls: bottom and top planes, and the cylinder or the four side planes.
     Walls walls() const {
