@@ -550,6 +550,25 @@ private:
         }
     };
 
+    /// The contact law and the rolling resistance of contact c of a batch (pair or wall), with
+    /// the relative angular velocity w: both histories advance in the batch's columns. Returns
+    /// the rolling torque; the force is in `cs`.
+    template <class Batch>
+    GRAINFLOW_INLINE RollingScalars contact_law_and_rolling(Batch& b, int c, ContactScalars& cs,
+                                                            const particles::PairCoefficients& coeff, double wx,
+                                                            double wy, double wz, double dt) const {
+        law_.compute(cs, coeff, dt);
+        b.sx[c] = cs.sx;
+        b.sy[c] = cs.sy;
+        b.sz[c] = cs.sz;
+        RollingScalars rs{cs.nx, cs.ny, cs.nz, wx, wy, wz, cs.effective_radius,
+                          cs.normal_elastic, cs.normal_total, cs.normal_stiffness, coeff.rolling_friction};
+        b.load_rolling(c, rs);
+        rolling_.compute(rs, dt);
+        b.store_rolling(c, rs);
+        return rs;
+    }
+
     /// Touching pairs gathered for one batch of the force loop (one per thread, reused).
     struct ContactBatch : HistoryColumns<128> {
         static constexpr std::size_t capacity = 128;
@@ -606,15 +625,7 @@ private:
                               v[3 * i + 2] - v[3 * j + 2] - (ax * ny - ay * nx),
                               overlap, ri * rj * (dist * msum * q), mi * mj * (dist * rsum * q),
                               b.sx[c], b.sy[c], b.sz[c]};
-            law_.compute(cs, coeff, dt);
-            b.sx[c] = cs.sx;
-            b.sy[c] = cs.sy;
-            b.sz[c] = cs.sz;
-            RollingScalars rs{nx, ny, nz, wix - wjx, wiy - wjy, wiz - wjz, cs.effective_radius,
-                              cs.normal_elastic, cs.normal_total, cs.normal_stiffness, coeff.rolling_friction};
-            b.load_rolling(c, rs);
-            rolling_.compute(rs, dt);
-            b.store_rolling(c, rs);
+            const RollingScalars rs = contact_law_and_rolling(b, c, cs, coeff, wix - wjx, wiy - wjy, wiz - wjz, dt);
             // Torque of the contact force about each centre: -c n x F.
             const double qx = ny * cs.fz - nz * cs.fy, qy = nz * cs.fx - nx * cs.fz, qz = nx * cs.fy - ny * cs.fx;
             b.fx[c] = cs.fx;
@@ -765,15 +776,7 @@ private:
                               v[3 * i + 2] - gap * (wx * ny - wy * nx),
                               ri - gap, ri, mass[i],
                               b.sx[c], b.sy[c], b.sz[c]};
-            law_.compute(cs, coeff, dt);
-            b.sx[c] = cs.sx;
-            b.sy[c] = cs.sy;
-            b.sz[c] = cs.sz;
-            RollingScalars rs{nx, ny, nz, wx, wy, wz, ri, cs.normal_elastic, cs.normal_total, cs.normal_stiffness,
-                              coeff.rolling_friction};
-            b.load_rolling(c, rs);
-            rolling_.compute(rs, dt);
-            b.store_rolling(c, rs);
+            const RollingScalars rs = contact_law_and_rolling(b, c, cs, coeff, wx, wy, wz, dt);  // R* = r
             b.fx[c] = cs.fx;
             b.fy[c] = cs.fy;
             b.fz[c] = cs.fz;
