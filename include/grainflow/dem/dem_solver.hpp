@@ -511,13 +511,19 @@ private:
     struct HistoryColumns {
         double sx[N], sy[N], sz[N];
         double hx[N], hy[N], hz[N];
-        /// Contact c's history, the tangential part given (the gather has already zeroed a
-        /// separated contact's).
-        GRAINFLOW_INLINE void put(std::size_t c, double x, double y, double z, const History& h) {
+        /// Contact c's history into the columns; a contact that is not touching forgets it (in
+        /// `h` as well). Without a branch on `touching` for the tangential part: in a dense bed
+        /// it is a coin toss (measured: faster than a branch that writes only on separation, and
+        /// than listing the pairs that separated to reset them afterwards).
+        GRAINFLOW_INLINE void put(std::size_t c, History& h, bool touching) {
+            const double keep = touching ? 1.0 : 0.0;
+            const double x = keep * h.shear.x(), y = keep * h.shear.y(), z = keep * h.shear.z();
+            h.shear = Vec3(x, y, z);
             sx[c] = x;
             sy[c] = y;
             sz[c] = z;
             if constexpr (rolling_has_history) {
+                if (!touching) h.rolling.reset();
                 RollingScalars rs{};
                 h.rolling.load(rs);
                 hx[c] = rs.hx;
@@ -725,19 +731,13 @@ private:
                 normal = Vec3(rho > 0.0 ? -dx * inv : 1.0, -dy * inv, 0.0);
             }
             const bool touching = gap < ri;
-            History& h = wh[w];
-            const double keep = touching ? 1.0 : 0.0;  // a wall it left forgets its history
-            const double sx = keep * h.shear.x(), sy = keep * h.shear.y(), sz = keep * h.shear.z();
-            h.shear = Vec3(sx, sy, sz);
-            if constexpr (rolling_has_history)
-                if (!touching) h.rolling.reset();
             b.i[count] = static_cast<std::uint32_t>(i);
             b.slot[count] = static_cast<std::uint32_t>(i * nwalls + w);
             b.nx[count] = normal.x();
             b.ny[count] = normal.y();
             b.nz[count] = normal.z();
             b.gap[count] = gap;
-            b.put(count, sx, sy, sz, h);
+            b.put(count, wh[w], touching);  // a wall it left forgets its history
             count += touching;
         }
         b.size = count;
@@ -864,14 +864,6 @@ private:
                         const double rsum = ri + rad[j];
                         const double dist2 = dx * dx + dy * dy + dz * dz;
                         const bool touching = dist2 < rsum * rsum;
-                        History& h = hist[k];
-                        const double keep = touching ? 1.0 : 0.0;  // a separated pair forgets its history
-                        // (measured: faster than a branch that writes only on separation, and
-                        // than listing the pairs that separated to reset them afterwards)
-                        const double sx = keep * h.shear.x(), sy = keep * h.shear.y(), sz = keep * h.shear.z();
-                        h.shear = Vec3(sx, sy, sz);
-                        if constexpr (rolling_has_history)
-                            if (!touching) h.rolling.reset();
                         const std::size_t c = count;
                         b.i[c] = static_cast<std::uint32_t>(i);
                         b.j[c] = j;
@@ -879,7 +871,7 @@ private:
                         b.dx[c] = dx;
                         b.dy[c] = dy;
                         b.dz[c] = dz;
-                        b.put(c, sx, sy, sz, h);
+                        b.put(c, hist[k], touching);  // a separated pair forgets its history
                         count += touching;
                     }
                     first = last;
