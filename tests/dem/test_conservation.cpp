@@ -273,3 +273,33 @@ TEST_CASE("a sphere with more neighbours than a force batch holds feels every on
         CHECK((q.force[0] + sum).norm() < 1e-9 * hertz * count);
     }
 }
+
+TEST_CASE("a force set on the particles between runs drives the next run's first half-kick", "[dem][physics]") {
+    // Velocity Verlet: v(t + dt) = v(t) + dt/2 (F(t) + F(t + dt)) / m. F(t) is whatever the caller
+    // left in particles().force (the fluid coupling adds its change there); F(t + dt) of a free
+    // particle is its held fluid force. After the run, particles().force is F(t + dt).
+    particles::ParticleSet p;
+    p.add(Vec3(-0.02, 0.0, 0.05), 1e-3, 2500, 0);
+    p.add(Vec3(0.02, 0.0, 0.05), 1e-3, 2500, 0);
+    for (int threads : {1, 2}) {
+        auto s = settings(1e-6);
+        s.threads = threads;
+        dem::DemSolver<> dem(p, glass_species(0.6), geometry::Column::box(0.1, 0.1, 0.1), s);
+        auto& q = dem.particles();
+        const Vec3 set_force(2e-3, -1e-3, 4e-3), set_torque(1e-9, 2e-9, -3e-9), held(-1e-3, 0.5e-3, 1e-3);
+        q.force[1] = set_force;
+        q.torque[1] = set_torque;
+        q.fluid_force[1] = held;
+        const Vec3 v0 = q.velocity[1], w0 = q.angular_velocity[1];
+        dem.run(1);
+        const double dt = s.time_step;
+        const Vec3 dv = q.velocity[1] - v0, dw = q.angular_velocity[1] - w0;
+        const Vec3 dv_expected = 0.5 * dt * q.inverse_mass[1] * (set_force + held);
+        const Vec3 dw_expected = 0.5 * dt * q.inverse_inertia[1] * set_torque;
+        CHECK((dv - dv_expected).norm() < 1e-12 * dv_expected.norm());
+        CHECK((dw - dw_expected).norm() < 1e-12 * dw_expected.norm());
+        CHECK((q.force[1] - held).norm() < 1e-15);
+        CHECK(q.torque[1].norm() == 0.0);
+        CHECK(q.force[0].norm() == 0.0);
+    }
+}

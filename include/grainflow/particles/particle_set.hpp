@@ -9,6 +9,15 @@
 
 namespace grainflow::particles {
 
+/// Reorders `v`, rows of `row` elements per particle, so that new row k holds old row order[k].
+template <class V>
+void permute_rows(V& v, std::span<const std::uint32_t> order, std::size_t row = 1) {
+    V tmp(v.size());
+    for (std::size_t k = 0; k < order.size(); ++k)
+        for (std::size_t e = 0; e < row; ++e) tmp[k * row + e] = v[order[k] * row + e];
+    v.swap(tmp);
+}
+
 /// Spheres as a structure of arrays. Every per-particle array is declared once in
 /// `for_each_field`, with its output name, so that re-sorting, output and checkpoints visit the
 /// same list and cannot drift from the data.
@@ -90,12 +99,7 @@ struct ParticleSet {
 
     /// Reorders every field so that new index k holds old index order[k].
     void permute(std::span<const std::uint32_t> order) {
-        for_each_field([&](const char*, auto& v) {
-            using V = std::decay_t<decltype(v)>;
-            V tmp(v.size());
-            for (std::size_t k = 0; k < order.size(); ++k) tmp[k] = v[order[k]];
-            v.swap(tmp);
-        });
+        for_each_field([&](const char*, auto& v) { permute_rows(v, order); });
     }
 
     double total_mass() const { return std::accumulate(mass.begin(), mass.end(), 0.0); }
