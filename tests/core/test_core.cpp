@@ -1,4 +1,5 @@
 #include <catch2/catch.hpp>
+#include <grainflow/core/large_pages.hpp>
 #include <grainflow/core/random.hpp>
 #include <grainflow/geometry/column.hpp>
 #include <grainflow/particles/material.hpp>
@@ -52,4 +53,25 @@ TEST_CASE("random numbers are reproducible and uniform") {
         sum += x;
     }
     CHECK(sum / 100000 == Approx(0.5).margin(0.005));
+}
+
+TEST_CASE("large-page vectors keep their values through growth, copies and swaps") {
+    // A large array starts on a 2 MiB boundary (where the system has transparent huge pages);
+    // growing from small to large storage and back keeps every value.
+    LargePageVector<double> v;
+    const std::size_t large = 3 * LargePageAllocator<double>::threshold_bytes / sizeof(double);
+    for (std::size_t k = 0; k < large; ++k) v.push_back(0.5 * static_cast<double>(k));
+#ifdef GRAINFLOW_LARGE_PAGES
+    CHECK(reinterpret_cast<std::uintptr_t>(v.data()) % LargePageAllocator<double>::page_bytes == 0);
+#endif
+    LargePageVector<double> copy = v, small(10, 1.0);
+    copy.swap(small);
+    REQUIRE(small.size() == large);
+    bool same = true;
+    for (std::size_t k = 0; k < large; ++k) same = same && small[k] == 0.5 * static_cast<double>(k);
+    CHECK(same);
+    CHECK(copy.size() == 10);
+    small.resize(5);
+    small.shrink_to_fit();
+    CHECK(small.back() == 2.0);
 }

@@ -39,8 +39,8 @@ RestartModel make_model() {
     return RestartModel(std::move(dem), fluid::Grid(column, {8, 8, 32}), media::water(), {.superficial_velocity = 0.08});
 }
 
-template <class T>
-bool bitwise_equal(const std::vector<T>& a, const std::vector<T>& b) {
+template <class T, class A>
+bool bitwise_equal(const std::vector<T, A>& a, const std::vector<T, A>& b) {
     return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
 }
 

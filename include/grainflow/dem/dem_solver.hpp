@@ -144,7 +144,7 @@ public:
     int threads() const { return threads_; }
     const DemTimings& timings() const { return timings_; }
     const VerletList<History>& neighbor_list() const { return list_; }
-    const std::vector<History>& wall_history() const { return wall_history_; }
+    const LargePageVector<History>& wall_history() const { return wall_history_; }
 
     /// Restart state (core/state.hpp): the particles in their current (spatially sorted) order,
     /// the Verlet list with its contact histories, the wall histories, the positions of the last
@@ -947,11 +947,11 @@ private:
 
     CellGrid grid_;
     VerletList<History> list_;
-    std::vector<History> wall_history_;
+    LargePageVector<History> wall_history_;
     std::vector<Vec3> reference_position_;
     std::vector<std::uint32_t> cell_of_, cell_start_, members_, fill_scratch_, order_scratch_;
     std::vector<std::size_t> range_begin_;
-    std::vector<ParticleLoad> load_;  // the force and torque a run sums on (particles' while it runs)
+    LargePageVector<ParticleLoad> load_;  // the force and torque a run sums on (particles' while it runs)
     std::vector<std::vector<ParticleLoad>> spill_;  // per thread: loads on partners beyond its range
     std::vector<std::unique_ptr<ContactBatch>> batches_;
     std::vector<std::unique_ptr<WallBatch>> wall_batches_;

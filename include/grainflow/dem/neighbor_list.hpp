@@ -1,4 +1,5 @@
 #pragma once
+#include <grainflow/core/large_pages.hpp>
 #include <grainflow/core/types.hpp>
 #include <algorithm>
 #include <cmath>
@@ -49,8 +50,8 @@ template <class History>
 class VerletList {
 public:
     std::vector<std::uint32_t> offsets{0};
-    std::vector<std::uint32_t> partners;
-    std::vector<History> history;
+    LargePageVector<std::uint32_t> partners;
+    LargePageVector<History> history;
 
     std::size_t size() const { return partners.size(); }
     std::size_t particles() const { return offsets.size() - 1; }
@@ -147,8 +148,9 @@ private:
         return History{};
     }
 
-    std::vector<std::uint32_t> old_offsets_, old_partners_;
-    std::vector<History> old_history_;
+    std::vector<std::uint32_t> old_offsets_;
+    LargePageVector<std::uint32_t> old_partners_;
+    LargePageVector<History> old_history_;
     std::vector<std::vector<std::uint32_t>> thread_partners_;
     std::vector<std::size_t> thread_begin_;
 };

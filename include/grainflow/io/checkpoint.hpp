@@ -134,9 +134,11 @@ private:
             if constexpr (detail::is_vector<T>::value) {
                 using E = typename T::value_type;
                 if constexpr (std::is_arithmetic_v<E> && !std::is_same_v<E, bool>) {
-                    x = g.read<E>(leaf);
+                    const auto v = g.read<E>(leaf);
+                    x.assign(v.begin(), v.end());
                 } else if constexpr (std::is_same_v<E, Vec3>) {
-                    x = g.read_vec3(leaf);
+                    const auto v = g.read_vec3(leaf);
+                    x.assign(v.begin(), v.end());
                 } else if constexpr (detail::is_vector<E>::value) {
                     const h5::Group sub = g.open_group(leaf);
                     E flat;
