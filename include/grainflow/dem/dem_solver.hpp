@@ -86,6 +86,15 @@ struct Double4 {
 struct alignas(64) ParticleLoad {
     Double4 force;   // x, y, z, 0
     Double4 torque;  // x, y, z, 0
+
+    static ParticleLoad of(const Vec3& f, const Vec3& t) {
+        ParticleLoad l;
+        l.force = Double4{f.x(), f.y(), f.z(), 0.0};
+        l.torque = Double4{t.x(), t.y(), t.z(), 0.0};
+        return l;
+    }
+    Vec3 force_vector() const { return {force[0], force[1], force[2]}; }
+    Vec3 torque_vector() const { return {torque[0], torque[1], torque[2]}; }
 };
 
 /// Wall-clock seconds spent in each part of the DEM step.
@@ -472,7 +481,7 @@ private:
             x[3 * i + 1] = py;
             x[3 * i + 2] = pz;
             // The force is spent: start the next one (gravity and the held fluid force), saving
-            // compute_forces a pass.
+            // evaluate_loads a pass.
             f[0] = m[i] * gx + held[3 * i];
             f[1] = m[i] * gy + held[3 * i + 1];
             f[2] = m[i] * gz + held[3 * i + 2];
@@ -495,14 +504,12 @@ private:
 
     /// v += dt/2 F/m and omega += dt/2 T/I of particle i (velocity Verlet's half-kick).
     void half_kick(std::size_t i, double half) {
-        const ParticleLoad& l = load_[i];
-        p_.velocity[i] += half * p_.inverse_mass[i] * Vec3(l.force[0], l.force[1], l.force[2]);
-        p_.angular_velocity[i] += half * p_.inverse_inertia[i] * Vec3(l.torque[0], l.torque[1], l.torque[2]);
+        p_.velocity[i] += half * p_.inverse_mass[i] * load_[i].force_vector();
+        p_.angular_velocity[i] += half * p_.inverse_inertia[i] * load_[i].torque_vector();
     }
     /// The part of particle i's force that is not contacts: gravity and the held fluid force.
     void set_base_force(std::size_t i, const Vec3& g) {
-        const Vec3 f = p_.mass[i] * g + p_.fluid_force[i];
-        load_[i] = ParticleLoad{{f.x(), f.y(), f.z(), 0.0}, {0.0, 0.0, 0.0, 0.0}};
+        load_[i] = ParticleLoad::of(p_.mass[i] * g + p_.fluid_force[i], Vec3::Zero());
     }
 
     /// The particle set's force and torque into the loads a run sums on (the caller, as the
@@ -510,18 +517,14 @@ private:
     void fetch_loads() {
         const std::size_t n = p_.size();
 #pragma omp parallel for num_threads(threads_) schedule(static)
-        for (std::size_t i = 0; i < n; ++i) {
-            const Vec3 &f = p_.force[i], &t = p_.torque[i];
-            load_[i] = ParticleLoad{{f.x(), f.y(), f.z(), 0.0}, {t.x(), t.y(), t.z(), 0.0}};
-        }
+        for (std::size_t i = 0; i < n; ++i) load_[i] = ParticleLoad::of(p_.force[i], p_.torque[i]);
     }
     void publish_loads() {
         const std::size_t n = p_.size();
 #pragma omp parallel for num_threads(threads_) schedule(static)
         for (std::size_t i = 0; i < n; ++i) {
-            const ParticleLoad& l = load_[i];
-            p_.force[i] = Vec3(l.force[0], l.force[1], l.force[2]);
-            p_.torque[i] = Vec3(l.torque[0], l.torque[1], l.torque[2]);
+            p_.force[i] = load_[i].force_vector();
+            p_.torque[i] = load_[i].torque_vector();
         }
     }
 
