@@ -60,10 +60,13 @@ TEST_CASE("elastic frictionless particles in a box conserve energy to 1e-4 over 
     CHECK(worst < 1e-4);
 }
 
-TEST_CASE("contact history survives a Verlet rebuild and a re-sort: a resting stack keeps its forces",
-          "[dem][history]") {
-    // A pyramid-ish heap: particles resting on each other and on the floor, with friction, so
-    // tangential springs carry load. A rebuild that lost the history would change the forces.
+namespace {
+// A pyramid-ish heap: particles resting on each other and on the floor, with friction (and, for a
+// rolling model with history, rolling springs), so that the contact histories carry load. After
+// reversing the particle order and rebuilding, every force and torque must be as before; a
+// rebuild that lost or mis-oriented a history would change them.
+template <class Rolling>
+void check_history_survives_resort(double rolling_friction) {
     particles::ParticleSet p;
     Random rng(11);
     const double r = 1.5e-3;
@@ -74,33 +77,54 @@ TEST_CASE("contact history survives a Verlet rebuild and a re-sort: a resting st
                        1.6e-3 + 3.2e-3 * k},
                       r, 2230.0, 0);
     auto s = settings(5e-6, gravity_vector());
-    dem::DemSolver<> dem(p, glass_species(0.6, 0.5, 0.0), geometry::Column::box(0.02, 0.02, 0.03), s);
+    dem::DemSolver<dem::HertzMindlin, Rolling> dem(p, glass_species(0.6, 0.5, rolling_friction),
+                                                   geometry::Column::box(0.02, 0.02, 0.03), s);
     dem.run(60000);  // settle 0.3 s
     dem.recompute_forces();  // forces of this very state (the step's were of mid-step velocities)
     const auto& q = dem.particles();
-    // Reverse the particle order (the history must follow the pairs), rebuild, compare.
     std::vector<Vec3> f_before(q.size()), t_before(q.size());
     for (std::size_t i = 0; i < q.size(); ++i) {
         f_before[q.id[i]] = q.force[i];
         t_before[q.id[i]] = q.torque[i];
     }
-    double shear_sum = 0.0;
-    for (const auto& h : dem.neighbor_list().history) shear_sum += h.shear.norm();
+    double shear_sum = 0.0, rolling_sum = 0.0;
+    for (const auto& h : dem.neighbor_list().history) {
+        shear_sum += h.shear.norm();
+        if constexpr (dem::DemSolver<dem::HertzMindlin, Rolling>::rolling_has_history)
+            rolling_sum += h.rolling.torque.norm();
+    }
     REQUIRE(shear_sum > 0.0);  // tangential springs are loaded
+    if constexpr (dem::DemSolver<dem::HertzMindlin, Rolling>::rolling_has_history) REQUIRE(rolling_sum > 0.0);
     std::vector<std::uint32_t> reverse(q.size());
     for (std::size_t i = 0; i < q.size(); ++i) reverse[i] = static_cast<std::uint32_t>(q.size() - 1 - i);
     dem.reorder_for_test(reverse);
-    double worst = 0.0, scale = 0.0;
+    double worst = 0.0, worst_torque = 0.0, scale = 0.0;
     for (std::size_t i = 0; i < q.size(); ++i) {
-        worst = std::max({worst, (q.force[i] - f_before[q.id[i]]).norm(), (q.torque[i] - t_before[q.id[i]]).norm() / r});
+        worst = std::max(worst, (q.force[i] - f_before[q.id[i]]).norm());
+        worst_torque = std::max(worst_torque, (q.torque[i] - t_before[q.id[i]]).norm() / r);
         scale = std::max(scale, q.mass[i] * standard_gravity);
     }
     CHECK(worst < 1e-12 * scale);
-    // The control: the same rebuild with the history wiped gives different forces.
+    CHECK(worst_torque < 1e-12 * scale);
+    // The control: the same rebuild with the history wiped gives different forces and torques.
     dem.clear_history_for_test();
-    double changed = 0.0;
-    for (std::size_t i = 0; i < q.size(); ++i) changed = std::max(changed, (q.force[i] - f_before[q.id[i]]).norm());
+    double changed = 0.0, changed_torque = 0.0;
+    for (std::size_t i = 0; i < q.size(); ++i) {
+        changed = std::max(changed, (q.force[i] - f_before[q.id[i]]).norm());
+        changed_torque = std::max(changed_torque, (q.torque[i] - t_before[q.id[i]]).norm() / r);
+    }
     CHECK(changed > 1e-3 * scale);
+    CHECK(changed_torque > 1e-4 * scale);
+}
+}  // namespace
+
+TEST_CASE("contact history survives a Verlet rebuild and a re-sort: a resting stack keeps its forces",
+          "[dem][history]") {
+    check_history_survives_resort<dem::rolling::ConstantTorque>(0.0);
+}
+
+TEST_CASE("EPSD rolling springs between particles survive a re-sort with their orientation", "[dem][history]") {
+    check_history_survives_resort<dem::rolling::ElasticPlasticSpringDashpot>(0.1);
 }
 
 TEST_CASE("a settled monodisperse bed has a solid fraction between 0.57 and 0.64, reproducibly", "[dem][packing]") {
