@@ -36,7 +36,7 @@ struct LargePageAllocator {
             auto* base = static_cast<char*>(raw);
             const std::size_t lead = (page_bytes - reinterpret_cast<std::uintptr_t>(base) % page_bytes) % page_bytes;
             if (lead > 0) munmap(base, lead);
-            if (page_bytes - lead > 0) munmap(base + lead + bytes, page_bytes - lead);
+            munmap(base + lead + bytes, page_bytes - lead);  // lead < page_bytes: a tail is always left
             madvise(base + lead, bytes, MADV_HUGEPAGE);  // advice only: ordinary pages if refused
             return static_cast<T*>(static_cast<void*>(base + lead));
         }

@@ -635,14 +635,20 @@ private:
         std::size_t size = 0;
     };
 
-    /// Evaluates the contacts of a batch: a loop over independent contacts on plain arrays, so
-    /// the compiler can vectorize it and the processor overlap the square roots of many contacts.
-    void evaluate_batch(ContactBatch& b) {
+    /// Evaluates the `count` contacts gathered in a batch, adds their forces and stores their
+    /// histories, and empties the batch.
+    void flush_batch(ContactBatch& b, std::size_t count, std::size_t end, ParticleLoad* spill) {
+        b.size = count;
         if (species_.uniform_pairs())
             evaluate_batch_with<true>(b);
         else
             evaluate_batch_with<false>(b);
+        accumulate_batch(b, end, spill);
+        b.size = 0;
     }
+
+    /// Evaluates the contacts of a batch: a loop over independent contacts on plain arrays, so
+    /// the compiler can vectorize it and the processor overlap the square roots of many contacts.
     /// `UniformPairs`: every pair has the coefficients of pair (0, 0), held in registers; the
     /// per-contact lookup otherwise costs an eighth of the kernel's instructions (measured).
     template <bool UniformPairs>
@@ -733,11 +739,7 @@ private:
     /// toss.
     void gather_wall_contacts(std::size_t i, WallBatch& b) {
         const std::size_t nplanes = walls_.planes.size(), nwalls = walls_.size();
-        if (b.size + nwalls > WallBatch::capacity) {
-            evaluate_wall_batch(b);
-            accumulate_wall_batch(b);
-            b.size = 0;
-        }
+        if (b.size + nwalls > WallBatch::capacity) flush_wall_batch(b);
         const Vec3 xi = p_.position[i];
         const double ri = p_.radius[i];
         History* wh = wall_histories_of(i);
@@ -772,11 +774,14 @@ private:
         b.size = count;
     }
 
-    void evaluate_wall_batch(WallBatch& b) {
+    /// As flush_batch, for a wall batch.
+    void flush_wall_batch(WallBatch& b) {
         if (species_.uniform_walls())
             evaluate_wall_batch_with<true>(b);
         else
             evaluate_wall_batch_with<false>(b);
+        accumulate_wall_batch(b);
+        b.size = 0;
     }
     /// The wall contacts of a batch: the pair kernel's law with R* = r and m* = m, the contact
     /// point at `gap` from the centre along -n (`UniformWalls` as `UniformPairs` for the pairs).
@@ -882,9 +887,7 @@ private:
                     const std::uint32_t last =
                         std::min<std::uint32_t>(last_all, first + static_cast<std::uint32_t>(ContactBatch::capacity));
                     if (count + (last - first) > ContactBatch::capacity) {
-                        b.size = count;
-                        evaluate_batch(b);
-                        accumulate_batch(b, end, spill);
+                        flush_batch(b, count, end, spill);
                         count = 0;
                     }
                     for (std::uint32_t k = first; k < last; ++k) {
@@ -910,13 +913,8 @@ private:
                 }
                 if (wall_mask[i]) gather_wall_contacts(i, wb);
             }
-            b.size = count;
-            evaluate_batch(b);
-            accumulate_batch(b, end, spill);
-            b.size = 0;
-            evaluate_wall_batch(wb);
-            accumulate_wall_batch(wb);
-            wb.size = 0;
+            flush_batch(b, count, end, spill);
+            flush_wall_batch(wb);
 #pragma omp barrier
             // Each thread adds the spilled forces that land in its own range. A thread spills only
             // beyond its range, so the spills here come from the threads before it; they are added
