@@ -1,12 +1,14 @@
-// bench_cfd_dem: the reference study's water bed at 3 Umf (Di Felice, Divided, medium grid) from
-// a settled packing, for --end-time of simulated time; prints the time split of the coupled
-// step. Last line: simulated_seconds_per_wall_hour=<number>.
+// bench_cfd_dem: the coupled CFD-DEM step of the reference study's bed (Di Felice, Divided,
+// medium grid), from a settled packing or from a checkpoint of water_bed or air_bed (a fluidized
+// or bubbling bed, where the runs spend their time); prints the time split of the coupled step.
+// Last line: simulated_seconds_per_wall_hour=<number>.
 #include "common/bed_options.hpp"
+#include "common/fluidized_bed.hpp"
 #include <grainflow/correlations/fluidization.hpp>
-#include <grainflow/coupling/cfd_dem.hpp>
-#include <grainflow/coupling/health.hpp>
 #include <grainflow/coupling/drag/di_felice.hpp>
 #include <grainflow/coupling/void_fraction/divided.hpp>
+#include <grainflow/core/state.hpp>
+#include <grainflow/io/checkpoint.hpp>
 #include <grainflow/io/packing_csv.hpp>
 #include <chrono>
 #include <cmath>
@@ -16,11 +18,18 @@ using namespace grainflow;
 
 int main(int argc, char** argv) {
     return app::run_program(argc, argv, [](int argc, char** argv) {
-        app::Options opt{"bench_cfd_dem", "Times the coupled CFD-DEM step on the reference study's water bed at 3 Umf."};
+        app::Options opt{"bench_cfd_dem", "Times the coupled CFD-DEM step of the reference study's bed."};
         programs::add_column_options(opt, {.column_diameter = 0.14, .column_height = 0.45});
         app::add_material_options(opt);
-        opt.add_string("packing", "", "settled packing CSV (x,y,z,radius[,species]) as settle_bed writes it; required");
-        opt.add_double("end-time", 0.02, "simulated time [s]", {.min = 0.0, .min_open = true, .max = 1e4});
+        opt.add_string("packing", "", "settled packing CSV (x,y,z,radius[,species]) as settle_bed writes it");
+        opt.add_string("restart", "",
+                       "checkpoint of water_bed or air_bed to start from (its bed, medium, grid and Us; the column, "
+                       "material and flow options are then the run's own)");
+        opt.add_choice("medium", "water", {"water", "air"}, "fluid, from --packing");
+        opt.add_double("end-time", 0.02,
+                       "simulated time [s]: from the packing, the length of the run; with --restart, the absolute "
+                       "time to stop at, as in the programs",
+                       {.min = 0.0, .min_open = true, .max = 1e4});
         opt.add_double("us-over-umf", 3.0, "superficial velocity as a multiple of the Wen-Yu Umf of the small particles",
                        {.min = 0.0, .max = 1000.0});
         opt.add_double("d-small", 3e-3, "diameter of the small particles, for Umf [m]", {.min = 0.0, .min_open = true, .max = 0.1});
@@ -28,41 +37,72 @@ int main(int argc, char** argv) {
         opt.add_int("coupling-interval", 40, "DEM steps per CFD step", {.min = 1, .max = 100000});
         opt.add_int_list("cells", {37, 39, 105}, "fluid cells NX,NY,NZ (default: the paper's medium grid)", {.min = 3, .max = 100000}, 3);
         opt.add_int("threads", 1, "OpenMP threads", {.min = 1, .max = 1024});
+        opt.add_flag("state-hash", "print a hash of the final particle and fluid state (to check that a change is bitwise neutral)");
         if (!opt.parse(argc, argv)) return 0;
-        if (opt.text("packing").empty()) throw error("--packing FILE.csv is required (settle_bed writes one)");
-
-        const geometry::Column column = programs::column_from(opt);
-        const particles::Material material = app::material_from(opt);
-        const media::Fluid water = media::water();
-        const double umf = correlations::wen_yu_umf(water, opt.real("d-small"), material.density);
-        const double us = opt.real("us-over-umf") * umf;
-        const auto& cells = opt.int_list("cells");
-        const std::array<int, 3> n{static_cast<int>(cells[0]), static_cast<int>(cells[1]), static_cast<int>(cells[2])};
+        const std::string restart = opt.text("restart");
+        if (opt.text("packing").empty() == restart.empty())
+            throw error("give exactly one of --packing FILE.csv (settle_bed writes one) and --restart FILE.h5 (water_bed "
+                        "or air_bed write checkpoint.h5)");
         const int threads = static_cast<int>(opt.integer("threads"));
         programs::set_threads(threads);
 
-        auto packing = io::read_packing_csv(opt.text("packing"), column, material.density);
-        std::uint32_t nspecies = 1;
-        for (auto s : packing.species) nspecies = std::max(nspecies, s + 1);
-        particles::SpeciesTable species(std::vector<particles::Material>(nspecies, material), material);
-        dem::DemSettings ds;
-        ds.time_step = opt.real("dt-dem");
-        ds.threads = threads;
-        dem::DemSolver<> dem(std::move(packing), species, column, ds);
-        using Model = coupling::CfdDem<fluid::VansPiso<>, dem::HertzMindlin, dem::rolling::ConstantTorque,
-                                       coupling::drag::DiFelice, coupling::void_fraction::Divided>;
-        const double dt_ratio = ds.time_step / dem.rayleigh_time_step();
-        Model model(std::move(dem), fluid::Grid(column, n), water,
-                    {us, static_cast<int>(opt.integer("coupling-interval"))});
+        programs::BedModelSpec spec;
+        particles::ParticleSet bed;
+        std::string source;
+        if (restart.empty()) {
+            spec.column = programs::column_from(opt);
+            spec.material = app::material_from(opt);
+            spec.medium = opt.text("medium") == "air" ? media::air() : media::water();
+            spec.umf = correlations::wen_yu_umf(spec.medium, opt.real("d-small"), spec.material.density);
+            spec.us = opt.real("us-over-umf") * spec.umf;
+            spec.dt_dem = opt.real("dt-dem");
+            spec.coupling_interval = static_cast<int>(opt.integer("coupling-interval"));
+            const auto& c = opt.int_list("cells");
+            spec.cells = {static_cast<int>(c[0]), static_cast<int>(c[1]), static_cast<int>(c[2])};
+            bed = io::read_packing_csv(opt.text("packing"), spec.column, spec.material.density);
+            source = "settled packing " + opt.text("packing");
+        } else {
+            for (std::string_view o : {"packing", "medium", "us-over-umf", "d-small", "dt-dem", "coupling-interval", "cells",
+                                       "column", "column-diameter", "column-height"})
+                if (opt.given(o))
+                    grainflow::detail::fail("--{} cannot be given with --restart: the run in {} fixes it", o, restart);
+            const app::Options run = programs::options_of_checkpoint(restart);
+            const std::string program = programs::program_of_checkpoint(restart);
+            if (run.text("drag") != "difelice" || run.text("void-fraction") != "divided")
+                grainflow::detail::fail("--restart {}: the run used --drag {} --void-fraction {}; bench_cfd_dem times the "
+                                        "study's difelice and divided",
+                                        restart, run.text("drag"), run.text("void-fraction"));
+            spec = programs::model_spec_from(run, programs::default_medium_of(program));
+            bed = programs::particles_of_checkpoint(restart);
+            source = fmt::format("{} checkpoint {}", program, restart);
+        }
+        spec.threads = threads;
+        auto model = programs::make_bed_model(spec, std::move(bed), coupling::drag::DiFelice{},
+                                              coupling::void_fraction::Divided{});
+        if (!restart.empty()) {
+            io::read_checkpoint(restart, [&](io::StateReader& r) { state::visit_nested(r, "model", model); });
+            model.after_restore();
+        }
+        const double start = model.time();
+        const double end = opt.real("end-time");
+        const double stop_at = restart.empty() ? start + end : end;
+        if (stop_at <= start + 0.5 * model.cfd_time_step())
+            grainflow::detail::fail("--end-time {} s is not after the checkpoint's time {:.6g} s: with --restart it is "
+                                    "the absolute time to stop at",
+                                    end, start);
         const std::size_t np = model.particles().size();
-        fmt::print("bench_cfd_dem: {} particles, {}, grid {}x{}x{}, water; Us {:.4g} m/s = {:.3g} Umf; dt_DEM {:.3g} s "
-                   "({:.3f} of Rayleigh), dt_CFD {:.3g} s; {} thread(s)\n",
-                   np, column.describe(), n[0], n[1], n[2], us, us / umf, ds.time_step, dt_ratio,
-                   model.cfd_time_step(), threads);
+        fmt::print("bench_cfd_dem: {} particles from {} at t = {:.4g} s, {}, grid {}x{}x{}, {}; Us {:.4g} m/s = {:.3g} "
+                   "Umf; dt_DEM {:.3g} s ({:.3f} of Rayleigh), dt_CFD {:.3g} s; {} thread(s)\n",
+                   np, source, start, spec.column.describe(), spec.cells[0], spec.cells[1], spec.cells[2],
+                   spec.medium.name, model.settings().superficial_velocity,
+                   model.settings().superficial_velocity / spec.umf, spec.dt_dem,
+                   spec.dt_dem / model.dem().rayleigh_time_step(), model.cfd_time_step(), threads);
 
-        const auto steps = std::max<std::uint64_t>(1, std::llround(opt.real("end-time") / model.cfd_time_step()));
+        const auto steps =
+            std::max<std::uint64_t>(1, std::llround((stop_at - start) / model.cfd_time_step()));
         double max_courant = 0.0, health_seconds = 0.0;
         coupling::RunHealth health;  // the programs' check after every coupling step, timed on its own
+        model.reset_timings();
         const auto t0 = std::chrono::steady_clock::now();
         for (std::uint64_t s = 0; s < steps; ++s) {
             model.step();
@@ -72,20 +112,36 @@ int main(int argc, char** argv) {
             max_courant = std::max(max_courant, model.fluid().last_stats().max_courant);
         }
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        const auto& tm = model.timings();
-        const double total = tm.total();
-        auto share = [&](double x) { return total > 0 ? 100.0 * x / total : 0.0; };
-        fmt::print("{} coupling steps ({} DEM steps), {:.4g} s simulated in {:.2f} s wall; max Courant {:.3f}\n", steps,
-                   steps * static_cast<std::uint64_t>(opt.integer("coupling-interval")), model.time(), wall,
-                   max_courant);
-        fmt::print("time split: DEM {:.2f} s ({:.1f} %), mapping {:.2f} s ({:.1f} %), fluid {:.2f} s ({:.1f} %), forces "
-                   "{:.2f} s ({:.1f} %)\n",
-                   tm.dem, share(tm.dem), tm.mapping, share(tm.mapping), tm.fluid, share(tm.fluid), tm.forces,
-                   share(tm.forces));
-        fmt::print("run health check: {:.3f} ms per coupling step ({:.2f} % of the step); max overlap {:.2f} % of a radius\n",
-                   1e3 * health_seconds / static_cast<double>(steps), 100.0 * health_seconds / std::max(wall - health_seconds, 1e-12),
-                   100.0 * health.last().overlap.ratio);
-        fmt::print("simulated_seconds_per_wall_hour={:.4g}\n", model.time() / wall * 3600.0);
+        const double simulated = model.time() - start;
+        const double contacts = model.dem().update_coordination_numbers();
+        fmt::print("{} coupling steps ({} DEM steps), {:.4g} s simulated (to t = {:.4g} s) in {:.2f} s wall; max Courant "
+                   "{:.3f}; {:.2f} contacts per particle at the end, max overlap {:.2f} % of a radius\n",
+                   steps, steps * static_cast<std::uint64_t>(spec.coupling_interval), simulated, model.time(), wall,
+                   max_courant, contacts, 100.0 * health.last().overlap.ratio);
+        fmt::print("{}", programs::describe_time_split(model, steps, {.health = health_seconds}, wall));
+        fmt::print("DEM alone: {:.4g} particle-steps per second\n",
+                   static_cast<double>(np) * static_cast<double>(steps * spec.coupling_interval) /
+                       std::max(model.timings().dem, 1e-12));
+        if (opt.flag("state-hash")) {
+            // FNV-1a over the bytes of the particles' positions and velocities and the fluid's fields.
+            std::uint64_t h = 1469598103934665603ull;
+            auto add = [&](const auto& v) {
+                const auto* b = reinterpret_cast<const unsigned char*>(v.data());
+                for (std::size_t k = 0; k < v.size() * sizeof(v[0]); ++k) h = (h ^ b[k]) * 1099511628211ull;
+            };
+            const auto& p = model.particles();
+            const auto& f = model.fluid().fields();
+            add(p.position);
+            add(p.velocity);
+            add(p.angular_velocity);
+            add(f.u);
+            add(f.v);
+            add(f.w);
+            add(f.pressure);
+            add(f.void_fraction);
+            fmt::print("state hash {:016x}\n", h);
+        }
+        fmt::print("simulated_seconds_per_wall_hour={:.4g}\n", simulated / wall * 3600.0);
         return 0;
     });
 }

@@ -1,6 +1,7 @@
 // Shared implementation of water_bed and air_bed. The drag closure and the void-fraction scheme
 // are compile-time choices of the model; the command line picks one of the instantiations.
 #include "fluidized_bed.hpp"
+#include "bed_model.hpp"
 #include "bed_options.hpp"
 #include <grainflow/analysis/bed_height.hpp>
 #include <grainflow/analysis/coordination.hpp>
@@ -52,19 +53,13 @@ struct AnalysisSpec {
     double bed_threshold = 0.05;
 };
 
-struct RunSpec {
-    geometry::Column column = geometry::Column::cylinder(0.05, 0.2);
-    media::Fluid medium;
-    particles::Material material;
-    std::array<int, 3> cells{13, 13, 47};
-    double us = 0.0, umf = 0.0;
-    double end_time = 0.5, dt_dem = 5e-6, write_every = 0.1, average_from = -1.0, progress_every = 10.0;
-    int coupling_interval = 40, threads = 0;
+/// A run: its model (bed_model.hpp) and what the program does around it.
+struct RunSpec : BedModelSpec {
+    double end_time = 0.5, write_every = 0.1, average_from = -1.0, progress_every = 10.0;
     std::filesystem::path out;
     std::string program;
     double d_small = 3e-3, d_large = 4e-3;
     double checkpoint_every = 1.0;  ///< simulated seconds between checkpoints; 0: none
-    double ramp_time = 0.0;         ///< Us ramped up linearly over this time from t = 0
     std::filesystem::path restart;  ///< the checkpoint to continue from (empty: a new run)
     std::string arguments;          ///< the given options, one `--name=value` per line
     AnalysisSpec analysis;
@@ -206,18 +201,13 @@ struct ProgramState {
 
 /// The particles and the program state of a checkpoint, read before the model is built from them.
 std::pair<particles::ParticleSet, ProgramState> read_checkpoint_start(const std::filesystem::path& path) {
-    particles::ParticleSet bed;
     ProgramState ps;
-    io::read_checkpoint(path, [&](io::StateReader& r) {
-        state::visit_nested(r, "program", ps);
-        bed.for_each_field([&](const char* name, auto& field) { r(std::string("model/dem/particles/") + name, field); });
-    });
-    return {std::move(bed), std::move(ps)};
+    io::read_checkpoint(path, [&](io::StateReader& r) { state::visit_nested(r, "program", ps); });
+    return {particles_of_checkpoint(path), std::move(ps)};
 }
 
 template <class Drag, class Scheme>
 int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme scheme) {
-    using Model = coupling::CfdDem<fluid::VansPiso<>, dem::HertzMindlin, dem::rolling::ConstantTorque, Drag, Scheme>;
     using clock = std::chrono::steady_clock;
     const auto wall_start = clock::now();
     const bool restart = !spec.restart.empty();
@@ -229,12 +219,6 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
         ps.particles_initial = bed.size();
         ps.mass_initial = bed.total_mass();
     }
-    std::uint32_t nspecies = 1;
-    for (auto s : bed.species) nspecies = std::max(nspecies, s + 1);
-    particles::SpeciesTable species(std::vector<particles::Material>(nspecies, spec.material), spec.material);
-    dem::DemSettings ds;
-    ds.time_step = spec.dt_dem;
-    ds.threads = spec.threads;
     // The small and the large species: those of the smallest and the largest particle.
     std::uint32_t small_species = 0, large_species = 0;
     if (!bed.empty()) {
@@ -244,12 +228,7 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     }
     if (!restart)
         ps.trajectory_ids = spec.analysis.trajectory_ids.empty() ? default_trajectory_ids(bed) : spec.analysis.trajectory_ids;
-    dem::DemSolver<> dem(std::move(bed), species, spec.column, ds);
-    coupling::CouplingSettings cs;
-    cs.superficial_velocity = spec.us;
-    cs.coupling_interval = spec.coupling_interval;
-    cs.inlet_ramp_time = spec.ramp_time;
-    Model model(std::move(dem), fluid::Grid(spec.column, spec.cells), spec.medium, cs, {}, drag, scheme);
+    auto model = make_bed_model(spec, std::move(bed), drag, scheme);
 
     const auto& p = model.particles();
     const double weight = correlations::bed_weight_per_area(spec.medium, p, spec.column);
@@ -393,8 +372,10 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     double last_checkpoint_time = restart ? model.time() : -1.0;
     const double start_time = model.time();
     auto last_progress = wall_start;
-    double bed_wall = 0.0, health_wall = 0.0;
-    for (std::uint64_t s = model.coupling_steps() + 1; s <= steps; ++s) {
+    double bed_wall = 0.0, health_wall = 0.0, output_wall = 0.0;
+    model.reset_timings();  // the time split covers this process's steps
+    const std::uint64_t first_step = model.coupling_steps() + 1;
+    for (std::uint64_t s = first_step; s <= steps; ++s) {
         try {
             model.step();
             const auto th = clock::now();
@@ -439,6 +420,7 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
             }
             timeseries.append(row);
         }
+        const auto to = clock::now();
         if (s % write_stride == 0 || s == steps) {
             particle_out.write(t, p);
             fluid::write_fields(fluid_out, model.fluid());
@@ -447,7 +429,9 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
             if (as.enabled) {
                 const auto tw = clock::now();
                 an.write(spec.out);
-                an.wall_seconds += std::chrono::duration<double>(clock::now() - tw).count();
+                const double analysers_csv = std::chrono::duration<double>(clock::now() - tw).count();
+                an.wall_seconds += analysers_csv;
+                output_wall -= analysers_csv;  // counted with the analysers
             }
         }
         if (checkpoint_stride > 0 && (s % checkpoint_stride == 0 || s == steps)) {
@@ -455,6 +439,7 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
             last_checkpoint_time = t;
         }
         const auto now = clock::now();
+        output_wall += std::chrono::duration<double>(now - to).count();
         const double wall = std::chrono::duration<double>(now - wall_start).count();
         if (std::chrono::duration<double>(now - last_progress).count() >= spec.progress_every || s == steps) {
             const double rate = (t - start_time) / wall * 3600.0;
@@ -580,8 +565,9 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
                    cell_tag(an.lacey[an.lacey_headline].params().cell), an.lacey[an.lacey_headline].mean_index(average_from - 1e-12),
                    an.msd.final_msd(small_species), an.msd.final_msd(large_species), an.fluctuation->value(),
                    an.wall_seconds, wall, 100.0 * an.wall_seconds / std::max(wall - an.wall_seconds, 1e-9));
-    fmt::print("time split: DEM {:.1f} s, mapping {:.1f} s, fluid {:.1f} s, forces {:.1f} s\n", tm.dem, tm.mapping,
-               tm.fluid, tm.forces);
+    const double analyser_wall = an.wall_seconds + bed_wall;
+    fmt::print("{}", describe_time_split(model, steps - first_step + 1,
+                                         {.analysers = analyser_wall, .health = health_wall, .output = output_wall}, wall));
     fmt::print("results in {}: timeseries.csv, summary.json, pressure_drop.csv, bed_height.csv{}, particles.h5/.xdmf, "
                "fluid.h5/.xdmf\n",
                spec.out.string(),
@@ -659,14 +645,10 @@ app::Options continued_options(const app::Options& given, const char* name, cons
     const std::filesystem::path path = given.text("restart");
     ProgramState ps;
     io::read_checkpoint(path, [&](io::StateReader& r) { state::visit_nested(r, "program", ps); });
-    {   // water_bed and air_bed differ in their default medium: a run continues with its own program.
-        const auto file = io::h5::File::open(path, io::h5::File::Access::read_only, false);
-        const auto group = file.open_group("program");
-        const std::string writer = group.has_attribute("name") ? group.attribute<std::string>("name") : name;
-        if (writer != name)
-            grainflow::detail::fail("--restart {}: the checkpoint was written by {}; continue it with {}", path.string(),
-                                    writer, writer);
-    }
+    // water_bed and air_bed differ in their default medium: a run continues with its own program.
+    if (const std::string writer = program_of_checkpoint(path); writer != name)
+        grainflow::detail::fail("--restart {}: the checkpoint was written by {}; continue it with {}", path.string(),
+                                writer, writer);
     std::vector<std::string> stored;
     for (std::size_t pos = 0; pos < ps.arguments.size();) {
         const std::size_t end = std::min(ps.arguments.find('\n', pos), ps.arguments.size());
@@ -695,6 +677,60 @@ app::Options continued_options(const app::Options& given, const char* name, cons
     return opt;
 }
 
+BedModelSpec model_spec_from(const app::Options& opt, const media::Fluid& default_medium) {
+    BedModelSpec spec;
+    spec.column = column_from(opt);
+    spec.material = app::material_from(opt);
+    spec.medium = media::custom(opt.real("rho-f"), opt.real("mu-f"), default_medium.name);
+    if (opt.given("rho-f") || opt.given("mu-f")) spec.medium.name = "custom";
+    if (spec.medium.density >= spec.material.density)
+        grainflow::detail::fail("--rho-f {} kg/m3 is not below the particle density {} kg/m3: the bed would float",
+                                spec.medium.density, spec.material.density);
+    spec.umf = correlations::wen_yu_umf(spec.medium, bed_spec_from(opt).small.diameter, spec.material.density);
+    spec.us = opt.given("us") ? opt.real("us") : opt.real("us-over-umf") * spec.umf;
+    spec.dt_dem = opt.real("dt-dem");
+    spec.coupling_interval = static_cast<int>(opt.integer("coupling-interval"));
+    const auto& cells = opt.int_list("cells");
+    spec.cells = cells.empty() ? default_cells(spec.column)
+                               : std::array<int, 3>{static_cast<int>(cells[0]), static_cast<int>(cells[1]),
+                                                    static_cast<int>(cells[2])};
+    spec.threads = static_cast<int>(opt.integer("threads"));
+    spec.ramp_time = opt.real("ramp-time");
+    return spec;
+}
+
+std::string program_of_checkpoint(const std::filesystem::path& path) {
+    const auto file = io::h5::File::open(path, io::h5::File::Access::read_only, false);
+    const auto group = file.open_group("program");
+    if (!group.has_attribute("name"))
+        grainflow::detail::fail("{} names no program: it was not written by water_bed or air_bed", path.string());
+    return group.attribute<std::string>("name");
+}
+
+media::Fluid default_medium_of(std::string_view program) {
+    if (program == "water_bed") return media::water();
+    if (program == "air_bed") return media::air();
+    grainflow::detail::fail("'{}' is not a fluidized-bed program: the checkpoint must be written by water_bed or air_bed",
+                            program);
+}
+
+app::Options options_of_checkpoint(const std::filesystem::path& path) {
+    const std::string name = program_of_checkpoint(path);
+    const media::Fluid medium = default_medium_of(name);
+    app::Options given = make_options(name.c_str(), medium);
+    const std::string arg = "--restart=" + path.string();
+    given.parse(std::vector<std::string_view>{arg});
+    return continued_options(given, name.c_str(), medium);
+}
+
+particles::ParticleSet particles_of_checkpoint(const std::filesystem::path& path) {
+    particles::ParticleSet bed;
+    io::read_checkpoint(path, [&](io::StateReader& r) {
+        bed.for_each_field([&](const char* name, auto& field) { r(std::string("model/dem/particles/") + name, field); });
+    });
+    return bed;
+}
+
 int run_fluidized_bed(int argc, char** argv, const char* name, const media::Fluid& default_medium) {
     return app::run_program(argc, argv, [&](int argc, char** argv) {
         app::Options opt = make_options(name, default_medium);
@@ -703,32 +739,15 @@ int run_fluidized_bed(int argc, char** argv, const char* name, const media::Flui
         if (restart) opt = continued_options(opt, name, default_medium);
 
         RunSpec spec;
+        static_cast<BedModelSpec&>(spec) = model_spec_from(opt, default_medium);
         spec.program = name;
-        spec.column = column_from(opt);
-        spec.material = app::material_from(opt);
-        spec.medium = media::custom(opt.real("rho-f"), opt.real("mu-f"), default_medium.name);
-        if (opt.given("rho-f") || opt.given("mu-f")) spec.medium.name = "custom";
-        if (spec.medium.density >= spec.material.density)
-            grainflow::detail::fail("--rho-f {} kg/m3 is not below the particle density {} kg/m3: the bed would float",
-                                    spec.medium.density, spec.material.density);
         const dem::LayeredBedSpec bed_spec = bed_spec_from(opt);
-        spec.umf = correlations::wen_yu_umf(spec.medium, bed_spec.small.diameter, spec.material.density);
-        spec.us = opt.given("us") ? opt.real("us") : opt.real("us-over-umf") * spec.umf;
         spec.end_time = opt.real("end-time");
-        spec.dt_dem = opt.real("dt-dem");
-        spec.coupling_interval = static_cast<int>(opt.integer("coupling-interval"));
-        const auto& cells = opt.int_list("cells");
-        spec.cells = cells.empty() ? default_cells(spec.column)
-                                   : std::array<int, 3>{static_cast<int>(cells[0]), static_cast<int>(cells[1]),
-                                                        static_cast<int>(cells[2])};
-        spec.threads = static_cast<int>(opt.integer("threads"));
-        programs::set_threads(opt.integer("threads"));
         spec.write_every = opt.real("write-every");
         spec.average_from = opt.real("average-from");
         spec.progress_every = opt.real("progress-every");
         spec.out = opt.text("out");
         spec.checkpoint_every = opt.real("checkpoint-every");
-        spec.ramp_time = opt.real("ramp-time");
         if (restart) spec.restart = opt.text("restart");
         for (const auto& a : opt.given_arguments())
             if (a.rfind("--restart=", 0) != 0 && a.rfind("--dry-run", 0) != 0) spec.arguments += a + "\n";

@@ -1,11 +1,30 @@
 #pragma once
 // The shared implementation of water_bed and air_bed: start from a settled layered bed and
 // fluidize it with the chosen medium.
+#include "bed_model.hpp"
+#include <grainflow/app/options.hpp>
 #include <grainflow/media.hpp>
+#include <grainflow/particles/particle_set.hpp>
+#include <filesystem>
+#include <string>
+#include <string_view>
 
 namespace grainflow::programs {
 
 /// Runs the fluidized-bed program `name` whose default medium is `medium`; returns the exit code.
 int run_fluidized_bed(int argc, char** argv, const char* name, const media::Fluid& medium);
+
+/// The options of water_bed and air_bed.
+app::Options make_options(const char* name, const media::Fluid& default_medium);
+/// The model the options of water_bed or air_bed describe.
+BedModelSpec model_spec_from(const app::Options& opt, const media::Fluid& default_medium);
+
+/// The program that wrote a checkpoint (water_bed or air_bed), and its default medium.
+std::string program_of_checkpoint(const std::filesystem::path& path);
+media::Fluid default_medium_of(std::string_view program);
+/// The options of the run in a checkpoint, as --restart continues it.
+app::Options options_of_checkpoint(const std::filesystem::path& path);
+/// The particles of a checkpoint in its (spatially sorted) order.
+particles::ParticleSet particles_of_checkpoint(const std::filesystem::path& path);
 
 }  // namespace grainflow::programs

@@ -72,9 +72,12 @@ struct CouplingSettings {
     }
 };
 
-/// Wall-clock seconds in each part of the coupled step.
+/// Wall-clock seconds in each part of the coupled step since the model was built (or
+/// reset_timings()), and the fluid's share of them by part.
 struct CouplingTimings {
     double dem = 0.0, mapping = 0.0, fluid = 0.0, forces = 0.0;
+    double fluid_assembly = 0.0, fluid_predictor = 0.0, fluid_pressure = 0.0;  ///< parts of `fluid`
+    std::uint64_t fluid_substeps = 0, pressure_iterations = 0;
     double total() const { return dem + mapping + fluid + forces; }
 };
 
@@ -150,6 +153,11 @@ public:
     /// CFD (sub-)steps taken; more than coupling_steps() when the Courant bound split steps.
     std::uint64_t fluid_steps() const { return fluid_substeps_; }
     const CouplingTimings& timings() const { return timings_; }
+    /// Starts the timings (the model's and the DEM's) from zero, for a benchmark's timed part.
+    void reset_timings() {
+        timings_ = {};
+        dem_.reset_timings();
+    }
     const ExchangeBalance& exchange() const { return balance_; }
     /// Drag coefficient beta_i of each particle at the last coupling (particle order of that time).
     const std::vector<double>& drag_coefficients() const { return beta_; }
@@ -301,9 +309,14 @@ private:
             sub = std::min(settings_.max_fluid_substeps, static_cast<int>(std::ceil(predicted / settings_.max_courant)));
         for (int s = 0; s < sub; ++s) {
             apply_void_fraction_rate(dt / sub);
-            fluid_.step(dt / sub);
+            const auto& st = fluid_.step(dt / sub);
+            timings_.fluid_assembly += st.assemble_seconds;
+            timings_.fluid_predictor += st.predictor_seconds;
+            timings_.fluid_pressure += st.pressure_seconds;
+            timings_.pressure_iterations += static_cast<std::uint64_t>(st.pressure_iterations);
         }
         fluid_substeps_ += static_cast<std::uint64_t>(sub);
+        timings_.fluid_substeps += static_cast<std::uint64_t>(sub);
     }
 
     /// d af/dt = div((1 - af) U_s) per open cell (1/s): the outward solid flux through each

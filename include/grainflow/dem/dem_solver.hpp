@@ -152,6 +152,7 @@ public:
     double rayleigh_time_step() const { return rayleigh_; }
     int threads() const { return threads_; }
     const DemTimings& timings() const { return timings_; }
+    void reset_timings() { timings_ = {}; }
     const VerletList<History>& neighbor_list() const { return list_; }
     const LargePageVector<History>& wall_history() const { return wall_history_; }
 

@@ -1,0 +1,97 @@
+#pragma once
+// The coupled model of the bed programs (water_bed, air_bed) and of bench_cfd_dem, built in one
+// place so that the benchmark times the model the programs run.
+#include <grainflow/coupling/cfd_dem.hpp>
+#include <grainflow/coupling/health.hpp>
+#include <grainflow/fluid/grid.hpp>
+#include <grainflow/particles/material.hpp>
+#include <fmt/core.h>
+#include <algorithm>
+#include <array>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace grainflow::programs {
+
+/// The programs' model: the study's contact and rolling laws; drag and void fraction chosen.
+template <class Drag, class Scheme>
+using BedModel = coupling::CfdDem<fluid::VansPiso<>, dem::HertzMindlin, dem::rolling::ConstantTorque, Drag, Scheme>;
+
+/// What the model is built from, beside the particles.
+struct BedModelSpec {
+    geometry::Column column = geometry::Column::cylinder(0.05, 0.2);
+    media::Fluid medium;
+    particles::Material material;
+    std::array<int, 3> cells{13, 13, 47};
+    double us = 0.0;         ///< superficial velocity (m/s)
+    double umf = 0.0;        ///< Wen-Yu Umf of the small species, what --us-over-umf multiplies (m/s)
+    double dt_dem = 5e-6;    ///< s
+    double ramp_time = 0.0;  ///< Us ramped up linearly over this time from t = 0 (s)
+    int coupling_interval = 40;
+    int threads = 0;  ///< 0: all
+};
+
+/// One species table entry per species of `bed`, all of `material` (the study's beads differ
+/// only in size).
+inline particles::SpeciesTable species_of(const particles::ParticleSet& bed, const particles::Material& material) {
+    std::uint32_t nspecies = 1;
+    for (auto s : bed.species) nspecies = std::max(nspecies, s + 1);
+    return particles::SpeciesTable(std::vector<particles::Material>(nspecies, material), material);
+}
+
+template <class Drag, class Scheme>
+BedModel<Drag, Scheme> make_bed_model(const BedModelSpec& spec, particles::ParticleSet bed, Drag drag = {},
+                                      Scheme scheme = {}) {
+    auto species = species_of(bed, spec.material);
+    dem::DemSettings ds;
+    ds.time_step = spec.dt_dem;
+    ds.threads = spec.threads;
+    dem::DemSolver<> dem(std::move(bed), std::move(species), spec.column, ds);
+    coupling::CouplingSettings cs;
+    cs.superficial_velocity = spec.us;
+    cs.coupling_interval = spec.coupling_interval;
+    cs.inlet_ramp_time = spec.ramp_time;
+    return BedModel<Drag, Scheme>(std::move(dem), fluid::Grid(spec.column, spec.cells), spec.medium, cs, {}, drag, scheme);
+}
+
+/// Wall time of a run outside the model's own step: analysers, health checks, output.
+struct RunOverheads {
+    double analysers = 0.0, health = 0.0, output = 0.0;
+};
+
+/// The time split of the coupled step over `coupling_steps` steps, per coupling step, as
+/// bench_cfd_dem and the programs print it: DEM contact forces, integration and list rebuilds;
+/// mapping; the fluid's assembly, predictor, pressure and the rest (fluxes and corrections);
+/// fluid forces; then what the run did besides.
+template <class Model>
+std::string describe_time_split(const Model& model, std::uint64_t coupling_steps, const RunOverheads& extra,
+                                double wall) {
+    const auto& tm = model.timings();
+    const auto& dt = model.dem().timings();
+    const double n = static_cast<double>(std::max<std::uint64_t>(coupling_steps, 1));
+    auto ms = [&](double s) { return 1e3 * s / n; };
+    auto pct = [&](double s) { return wall > 0.0 ? 100.0 * s / wall : 0.0; };
+    const double fluid_rest = tm.fluid - tm.fluid_assembly - tm.fluid_predictor - tm.fluid_pressure;
+    const double dem_rest = tm.dem - dt.contact - dt.integrate - dt.neighbor;
+    std::string s = fmt::format("time per coupling step ({} steps, {:.4g} s wall):\n", coupling_steps, wall);
+    s += fmt::format("  DEM {:.2f} ms ({:.1f} %): contact forces {:.2f}, integration {:.2f}, list rebuilds {:.2f} ({} "
+                     "rebuilds, one per {:.1f} DEM steps), other {:.2f}\n",
+                     ms(tm.dem), pct(tm.dem), ms(dt.contact), ms(dt.integrate), ms(dt.neighbor), dt.rebuilds,
+                     n * model.settings().coupling_interval / static_cast<double>(std::max<std::uint64_t>(dt.rebuilds, 1)),
+                     ms(dem_rest));
+    s += fmt::format("  mapping {:.2f} ms ({:.1f} %)\n", ms(tm.mapping), pct(tm.mapping));
+    s += fmt::format("  fluid {:.2f} ms ({:.1f} %): assembly {:.2f}, predictor {:.2f}, pressure {:.2f} ({:.2f} "
+                     "iterations per step), fluxes and corrections {:.2f}; {:.3f} sub-steps per coupling step\n",
+                     ms(tm.fluid), pct(tm.fluid), ms(tm.fluid_assembly), ms(tm.fluid_predictor), ms(tm.fluid_pressure),
+                     static_cast<double>(tm.pressure_iterations) / n, ms(fluid_rest),
+                     static_cast<double>(tm.fluid_substeps) / n);
+    s += fmt::format("  fluid forces {:.2f} ms ({:.1f} %)\n", ms(tm.forces), pct(tm.forces));
+    s += fmt::format("  analysers {:.2f} ms ({:.1f} %), health check {:.2f} ms ({:.1f} %), output and checkpoints "
+                     "{:.2f} ms ({:.1f} %)\n",
+                     ms(extra.analysers), pct(extra.analysers), ms(extra.health), pct(extra.health), ms(extra.output),
+                     pct(extra.output));
+    return s;
+}
+
+}  // namespace grainflow::programs
