@@ -389,6 +389,9 @@ private:
         std::vector<double> geo;
         std::vector<double> cv_area;  ///< per 2-D node and control-volume face as geo: open area (m^2)
         std::vector<double> stress;   ///< explicit viscous force on the control volume (N), scratch of the step
+        /// 1 where the node is an interior one: unknown, not on the outlet, with its six neighbours
+        /// unknown and every control-volume face open, so that its assembly needs no boundary test.
+        std::vector<std::uint8_t> plain;
         Index node(int i, int j, int k) const { return i + static_cast<Index>(nx) * (j + static_cast<Index>(ny) * k); }
     };
 
@@ -458,6 +461,24 @@ private:
                 for (int i = 0; i < c.nx; ++i) {
                     if (c.face_open[i + static_cast<std::size_t>(c.nx) * j] <= 0.0) continue;
                     c.state[c.node(i, j, k)] = (d == 2 && k == 0) ? fixed : unknown;
+                }
+        c.plain.assign(n, 0);
+        const Index stride[3] = {1, c.nx, static_cast<Index>(c.nx) * c.ny};
+        const int dims[3] = {c.nx, c.ny, c.nz};
+        for (int k = 0; k < c.nz; ++k)
+            for (int j = 0; j < c.ny; ++j)
+                for (int i = 0; i < c.nx; ++i) {
+                    const Index m = c.node(i, j, k);
+                    if (c.state[m] != unknown || (d == 2 && k == grid_.nz())) continue;
+                    const int idx[3] = {i, j, k};
+                    bool plain = true;
+                    for (int a = 0; a < 3 && plain; ++a)
+                        for (int side = 0; side < 2 && plain; ++side) {
+                            const bool in_range = side ? idx[a] + 1 < dims[a] : idx[a] > 0;
+                            plain = in_range && c.geo[6 * L.node(i, j) + 2 * a + side] > 0.0 &&
+                                    c.state[m + (side ? stride[a] : -stride[a])] == unknown;
+                        }
+                    c.plain[m] = plain;
                 }
     }
 
@@ -700,6 +721,9 @@ private:
         const Index stride[3] = {1, c.nx, static_cast<Index>(c.nx) * c.ny};
         const int dims[3] = {c.nx, c.ny, c.nz};
         const auto& vel = f_.velocity(d);
+        // Faces of each axis per layer of the grid (the stride of a face index in k).
+        const Index face_layer[3] = {static_cast<Index>(grid_.nx() + 1) * grid_.ny(),
+                                     static_cast<Index>(grid_.nx()) * (grid_.ny() + 1), grid_.layer_size()};
 #pragma omp parallel for schedule(static) if (par_)
         for (int k = 0; k < c.nz; ++k)
             for (int j = 0; j < c.ny; ++j)
@@ -721,6 +745,36 @@ private:
                     const double afn = c.afn[n];
                     double ap = 0.0, bb = 0.0;
                     const double* geo = &c.geo[6 * l2];
+                    if (c.plain[n]) {
+                        // The loop below without its boundary cases, in the same order of operations
+                        // (bitwise the same coefficients); most nodes of a column are interior.
+                        for (int a = 0; a < 3; ++a) {
+                            const Index sa = stride[a];
+                            const auto& fa = flux_of(a);
+                            // The a-faces of cell cp at this node's (i, j, k), and of cell cm.
+                            const Index fp = grid_.face_index(a, i, j, k);
+                            const Index fm = fp - (d == 0 ? 1 : d == 1 ? grid_.nx() + (a == 0) : face_layer[a]);
+                            const Index fs = a == 0 ? 1 : a == 1 ? grid_.nx() + (a == 0) : face_layer[a];
+                            for (int side = 0; side < 2; ++side) {
+                                const double sgn = side ? 1.0 : -1.0;
+                                double flux;
+                                if (a == d) {
+                                    const auto& fd = flux_of(d);
+                                    flux = sgn * 0.5 * (fd[n] + fd[n + (side ? stride[d] : -stride[d])]);
+                                } else {
+                                    double sum = 0.0;
+                                    sum += fa[fp + side * fs];
+                                    sum += fa[fm + side * fs];
+                                    flux = sgn * 0.5 * sum;
+                                }
+                                flux *= rho;
+                                const Index nb = n + (side ? sa : -sa);
+                                const double coef_f = mu * (0.5 * (afn + c.afn[nb])) * geo[2 * a + side] + std::max(-flux, 0.0);
+                                ap += coef_f;
+                                *coef[2 * a + side] = coef_f;
+                            }
+                        }
+                    } else
                     for (int a = 0; a < 3; ++a)
                         for (int side = 0; side < 2; ++side) {
                             double gf = geo[2 * a + side];
