@@ -542,11 +542,31 @@ private:
     /// Each thread owns a contiguous range of particles and writes their forces directly; forces
     /// on partners beyond its range (j > i always) go to a small buffer of that thread, added in
     /// thread order afterwards, so the result does not depend on scheduling.
+    ///
+    /// The ranges share the work, not the particles: a particle costs about as much as one of its
+    /// candidate pairs (the per-particle loads, walls and kicks against the pair gather), so
+    /// range t starts where particles plus list entries before it reach t / threads of the total.
+    /// In a fluidized bed, sorted by height, the dense bottom otherwise keeps one thread busy while
+    /// the other, holding the dilute top, waits at the barrier.
     void prepare_force_buffers() {
         const std::size_t n = p_.size();
         load_.resize(n);
         range_begin_.resize(threads_ + 1);
-        for (int t = 0; t <= threads_; ++t) range_begin_[t] = n * t / threads_;
+        const auto* offsets = list_.offsets.data();
+        const std::uint64_t total = n + static_cast<std::uint64_t>(offsets[n]);
+        for (int t = 0; t <= threads_; ++t) {
+            const std::uint64_t target = total * static_cast<std::uint64_t>(t) / static_cast<std::uint64_t>(threads_);
+            std::size_t lo = 0, hi = n;  // the first i with i + offsets[i] >= target
+            while (lo < hi) {
+                const std::size_t mid = lo + (hi - lo) / 2;
+                if (mid + offsets[mid] < target)
+                    lo = mid + 1;
+                else
+                    hi = mid;
+            }
+            range_begin_[t] = lo;
+        }
+        range_begin_[threads_] = n;
         spill_.resize(threads_);
         for (int t = 0; t < threads_; ++t) {
             std::size_t end = range_begin_[t + 1];
