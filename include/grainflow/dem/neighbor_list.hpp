@@ -69,6 +69,11 @@ public:
         old_history_.swap(history);
         const bool had_list = old_offsets_.size() == n + 1;
         offsets.assign(n + 1, 0);
+        // Particles in cell order (the DEM re-sorts them so at each rebuild): every partner j > i
+        // then lies in i's own cell after it or in a cell of higher index, 13 of the 26 around,
+        // so half the stencil is searched. The list is the same either way.
+        bool cell_ordered = members.size() == n;
+        for (std::size_t m = 0; cell_ordered && m < n; ++m) cell_ordered = members[m] == m;
         const int nthreads = std::max(1, threads);
         thread_partners_.resize(nthreads);
         thread_begin_.assign(nthreads + 1, 0);
@@ -92,6 +97,31 @@ public:
                 const int ck = static_cast<int>(c / (static_cast<std::uint32_t>(grid.nx) * grid.ny));
                 const Vec3 xi = x[i];
                 const double ri = r[i] + skin;
+                auto search = [&](std::uint32_t from, std::uint32_t to) {
+                    for (std::uint32_t j = from; j < to; ++j) {
+                        const double cut = ri + r[j];
+                        if ((xi - x[j]).squaredNorm() < cut * cut) local.push_back(j);
+                    }
+                };
+                if (cell_ordered) {
+                    search(static_cast<std::uint32_t>(i) + 1, cell_start[c + 1]);
+                    for (int dk = 0; dk <= 1; ++dk) {
+                        const int kk = ck + dk;
+                        if (kk >= grid.nz) continue;
+                        for (int dj = dk ? -1 : 0; dj <= 1; ++dj) {
+                            const int jj = cj + dj;
+                            if (jj < 0 || jj >= grid.ny) continue;
+                            // Cells of row (jj, kk) after c: the whole row in a higher layer or row.
+                            const int i_lo = std::max(0, (dk || dj) ? ci - 1 : ci + 1), i_hi = std::min(grid.nx - 1, ci + 1);
+                            if (i_lo > i_hi) continue;
+                            const std::size_t row = (static_cast<std::size_t>(kk) * grid.ny + jj) * grid.nx;
+                            // Cells i_lo..i_hi of a row are contiguous, and so are their members.
+                            search(cell_start[row + i_lo], cell_start[row + i_hi + 1]);
+                        }
+                    }
+                    offsets[i + 1] = static_cast<std::uint32_t>(local.size() - first);
+                    continue;
+                }
                 for (int dk = -1; dk <= 1; ++dk) {
                     const int kk = ck + dk;
                     if (kk < 0 || kk >= grid.nz) continue;
