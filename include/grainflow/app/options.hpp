@@ -26,6 +26,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <limits>
 #include <map>
@@ -35,6 +36,9 @@
 #include <utility>
 #include <variant>
 #include <vector>
+#if defined(__linux__)
+#include <unistd.h>
+#endif
 
 namespace grainflow::app {
 
@@ -496,10 +500,27 @@ inline particles::Material material_from(const Options& opt) {
     return m;
 }
 
+/// OpenMP threads that wait at a barrier spin 300 times before they sleep (GCC's libgomp:
+/// GOMP_SPINCOUNT=300; its default is 300,000), unless the environment sets GOMP_SPINCOUNT or
+/// OMP_WAIT_POLICY. A workstation is rarely idle: with another single-threaded job on a 2-core
+/// machine, a 2-thread coupled step with the default spin ran at 0.43 of its 1-thread speed
+/// (the waiting thread spins on the core the other job needs), with 300 spins at 1.10 of it;
+/// on the idle machine 300 spins cost about 1 % (docs/performance.md, "On a shared machine").
+/// libgomp reads the variable when it loads, before main, so the program starts itself again
+/// with it set (Linux; elsewhere, or when that fails, it goes on as it is).
+inline void limit_openmp_spinning([[maybe_unused]] char** argv) {
+#if defined(__linux__) && defined(_OPENMP)
+    if (std::getenv("GOMP_SPINCOUNT") != nullptr || std::getenv("OMP_WAIT_POLICY") != nullptr) return;
+    if (::setenv("GOMP_SPINCOUNT", "300", 0) != 0) return;
+    ::execv("/proc/self/exe", argv);  // returns only when it failed
+#endif
+}
+
 /// Runs `fn(argc, argv)` (returning the exit code); a grainflow::error or any other exception
 /// prints `error: <message>` to stderr and gives exit code 2.
 template <class F>
 int run_program(int argc, char** argv, F&& fn) {
+    limit_openmp_spinning(argv);
     try {
         return fn(argc, argv);
     } catch (const std::exception& e) {
