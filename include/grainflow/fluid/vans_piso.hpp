@@ -855,12 +855,14 @@ private:
         return s;
     }
 
-    /// Pressure force on node n of component d: pf * (p_low - p_high); p = 0 beyond the outlet.
+    /// p_high - p_low across an unknown node (i, j, k) of component d (its pressure force is
+    /// pf * (p_low - p_high)). An unknown node always has both cells, except on the outlet plane
+    /// of the w nodes, where p = 0 beyond it; so no search for the cells is needed.
     double pressure_difference(int d, int i, int j, int k) const {
-        const auto [cm, cp] = node_cells(d, i, j, k);
-        const double pm = cm >= 0 ? f_.pressure[cm] : 0.0;
-        const double pp = cp >= 0 ? f_.pressure[cp] : 0.0;
-        return pp - pm;
+        const Index cp = grid_.index(i, j, k);
+        const Index cm = cp - (d == 0 ? 1 : d == 1 ? grid_.nx() : grid_.layer_size());
+        const double pp = d == 2 && k == grid_.nz() ? 0.0 : f_.pressure[cp];
+        return pp - f_.pressure[cm];
     }
 
     /// Momentum predictor: red-black Gauss-Seidel on each component with the old pressure.
