@@ -37,6 +37,10 @@ int main(int argc, char** argv) {
         opt.add_int("coupling-interval", 40, "DEM steps per CFD step", {.min = 1, .max = 100000});
         opt.add_int_list("cells", {37, 39, 105}, "fluid cells NX,NY,NZ (default: the paper's medium grid)", {.min = 3, .max = 100000}, 3);
         opt.add_int("threads", 1, "OpenMP threads", {.min = 1, .max = 1024});
+        opt.add_double("max-courant", 0.5,
+                       "fluid Courant number above which a CFD step is split into sub-steps (with --restart: "
+                       "the run's own unless given)",
+                       {.min = 0.0, .min_open = true, .max = 2.0});
         opt.add_flag("state-hash", "print a hash of the final particle and fluid state (to check that a change is bitwise neutral)");
         if (!opt.parse(argc, argv)) return 0;
         const std::string restart = opt.text("restart");
@@ -77,6 +81,7 @@ int main(int argc, char** argv) {
             source = fmt::format("{} checkpoint {}", program, restart);
         }
         spec.threads = threads;
+        if (restart.empty() || opt.given("max-courant")) spec.max_courant = opt.real("max-courant");
         auto model = programs::make_bed_model(spec, std::move(bed), coupling::drag::DiFelice{},
                                               coupling::void_fraction::Divided{});
         if (!restart.empty()) {

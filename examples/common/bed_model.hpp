@@ -28,6 +28,9 @@ struct BedModelSpec {
     double umf = 0.0;        ///< Wen-Yu Umf of the small species, what --us-over-umf multiplies (m/s)
     double dt_dem = 5e-6;    ///< s
     double ramp_time = 0.0;  ///< Us ramped up linearly over this time from t = 0 (s)
+    /// A CFD step whose Courant number would exceed this is split into sub-steps
+    /// (CouplingSettings::max_courant).
+    double max_courant = 0.5;
     int coupling_interval = 40;
     int threads = 0;  ///< 0: all
 };
@@ -52,7 +55,14 @@ BedModel<Drag, Scheme> make_bed_model(const BedModelSpec& spec, particles::Parti
     cs.superficial_velocity = spec.us;
     cs.coupling_interval = spec.coupling_interval;
     cs.inlet_ramp_time = spec.ramp_time;
-    return BedModel<Drag, Scheme>(std::move(dem), fluid::Grid(spec.column, spec.cells), spec.medium, cs, {}, drag, scheme);
+    cs.max_courant = spec.max_courant;
+    // The fluid's warning and error levels stay above the sub-step target (they are 0.6 and 1
+    // for the default target of 0.5).
+    fluid::PisoSettings piso;
+    piso.courant_warning = std::max(piso.courant_warning, 1.2 * spec.max_courant);
+    piso.courant_limit = std::max(piso.courant_limit, 2.0 * spec.max_courant);
+    return BedModel<Drag, Scheme>(std::move(dem), fluid::Grid(spec.column, spec.cells), spec.medium, cs, piso, drag,
+                                  scheme);
 }
 
 /// Wall time of a run outside the model's own step: analysers, health checks, output.

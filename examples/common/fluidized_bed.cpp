@@ -598,6 +598,10 @@ app::Options make_options(const char* name, const media::Fluid& default_medium) 
                    "start-up: Us rises linearly from 0 over this time [s] (0: switched on at once; a gas at "
                    "several Umf otherwise lifts the settled bed as a plug against the lid)",
                    {.min = 0.0, .max = 1e4});
+    opt.add_double("max-courant", 0.5,
+                   "fluid Courant number above which a CFD step is split into equal sub-steps (the coupling "
+                   "interval stays as chosen)",
+                   {.min = 0.0, .min_open = true, .max = 2.0});
     opt.add_double("end-time", 0.5, "simulated time of the fluidization [s]", {.min = 0.0, .min_open = true, .max = 1e4});
     opt.add_double("dt-dem", 5e-6, "DEM time step [s]", {.min = 0.0, .min_open = true, .max = 1e-3});
     opt.add_int("coupling-interval", 40, "DEM steps per CFD step", {.min = 1, .max = 100000});
@@ -696,6 +700,7 @@ BedModelSpec model_spec_from(const app::Options& opt, const media::Fluid& defaul
                                                     static_cast<int>(cells[2])};
     spec.threads = static_cast<int>(opt.integer("threads"));
     spec.ramp_time = opt.real("ramp-time");
+    spec.max_courant = opt.real("max-courant");
     return spec;
 }
 
