@@ -106,7 +106,7 @@ int main(int argc, char** argv) {
         const auto steps =
             std::max<std::uint64_t>(1, std::llround((stop_at - start) / model.cfd_time_step()));
         double max_courant = 0.0, health_seconds = 0.0;
-        coupling::RunHealth health;  // the programs' check after every coupling step, timed on its own
+        coupling::RunHealth health(programs::health_limits_for(spec));  // the programs' check, timed on its own
         model.reset_timings();
         const auto t0 = std::chrono::steady_clock::now();
         for (std::uint64_t s = 0; s < steps; ++s) {

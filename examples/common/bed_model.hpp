@@ -43,6 +43,17 @@ inline particles::SpeciesTable species_of(const particles::ParticleSet& bed, con
     return particles::SpeciesTable(std::vector<particles::Material>(nspecies, material), material);
 }
 
+/// The fluid Courant number at which a run stops: 1 for the default sub-step target of 0.5, twice
+/// a larger target (the fluid solver's limit and the run health check's alike).
+inline double courant_stop_for(double max_courant) { return std::max(1.0, 2.0 * max_courant); }
+
+/// The run health check's limits for a model of `spec`.
+inline coupling::HealthLimits health_limits_for(const BedModelSpec& spec) {
+    coupling::HealthLimits limits;
+    limits.courant_stop = courant_stop_for(spec.max_courant);
+    return limits;
+}
+
 template <class Drag, class Scheme>
 BedModel<Drag, Scheme> make_bed_model(const BedModelSpec& spec, particles::ParticleSet bed, Drag drag = {},
                                       Scheme scheme = {}) {
@@ -60,7 +71,7 @@ BedModel<Drag, Scheme> make_bed_model(const BedModelSpec& spec, particles::Parti
     // for the default target of 0.5).
     fluid::PisoSettings piso;
     piso.courant_warning = std::max(piso.courant_warning, 1.2 * spec.max_courant);
-    piso.courant_limit = std::max(piso.courant_limit, 2.0 * spec.max_courant);
+    piso.courant_limit = courant_stop_for(spec.max_courant);
     return BedModel<Drag, Scheme>(std::move(dem), fluid::Grid(spec.column, spec.cells), spec.medium, cs, piso, drag,
                                   scheme);
 }

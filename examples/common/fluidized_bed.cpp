@@ -309,7 +309,7 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     analysis::PressureDrop pressure({.t_start = average_from});
     analysis::BedHeight bed_height({.threshold = as.bed_threshold});
     std::vector<double> profile, z, row;
-    coupling::RunHealth health;
+    coupling::RunHealth health(health_limits_for(spec));
 
     // Everything a continued run needs, written to a temporary and renamed (never a half file).
     auto write_checkpoint = [&](const std::filesystem::path& path) {
