@@ -21,6 +21,9 @@ int main(int argc, char** argv) {
         opt.add_string("restart", "",
                        "checkpoint of water_bed or air_bed to start from: its particles, contact histories and held "
                        "fluid forces, column and material (the list is rebuilt with --skin)");
+        opt.add_string("write-packing", "",
+                       "write the starting particles as a packing CSV to FILE first (for a side-by-side run of "
+                       "another DEM code on the same particles, as bench/liggghts/csv_to_data.py converts it)");
         opt.add_int("steps", 2000, "timed DEM steps", {.min = 1});
         opt.add_int("warmup", 200, "untimed DEM steps first", {.min = 0});
         opt.add_int("threads", 1, "OpenMP threads", {.min = 1, .max = 1024});
@@ -57,6 +60,7 @@ int main(int argc, char** argv) {
             dem.after_restore();
             if (opt.given("skin")) dem.refresh(/*positions_changed=*/true);
         }
+        if (!opt.text("write-packing").empty()) io::write_packing_csv(opt.text("write-packing"), dem.particles());
         const std::size_t n = dem.particles().size();
         fmt::print("bench_dem: {} particles, {} ; dt {:.3g} s ({:.3f} of Rayleigh), skin {:.3g} m, {} thread(s)\n", n,
                    column.describe(), s.time_step, s.time_step / dem.rayleigh_time_step(), dem.settings().skin,
