@@ -13,6 +13,7 @@
 using namespace grainflow;
 
 int main(int argc, char** argv) {
+    app::limit_openmp_spinning(argv);  // waiting threads soon sleep: a shared machine
     return app::run_program(argc, argv, [](int argc, char** argv) {
         app::Options opt{"bench_dem", "Times DEM steps of a settled packing."};
         programs::add_column_options(opt, {.column_diameter = 0.14, .column_height = 0.45});

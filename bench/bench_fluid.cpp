@@ -83,6 +83,7 @@ Timing timed_steps(Fluid& fl, int steps, double dt) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    app::limit_openmp_spinning(argv);  // waiting threads soon sleep: a shared machine
     return app::run_program(argc, argv, [](int argc, char** argv) {
         app::Options opt{"bench_fluid", "PISO steps on the medium grid through a prescribed dense bed."};
         opt.add_int("threads", 1, "OpenMP threads", {.min = 1, .max = 1024});

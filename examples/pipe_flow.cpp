@@ -13,6 +13,7 @@
 using namespace grainflow;
 
 int main(int argc, char** argv) {
+    app::limit_openmp_spinning(argv);  // waiting threads soon sleep: a shared machine
     return app::run_program(argc, argv, [](int argc, char** argv) {
         app::Options opt{"pipe_flow", "Laminar flow through the empty column, run to steady state."};
         opt.add_double("column-diameter", 0.05, "column inner diameter [m]", {.min = 0.0, .min_open = true});

@@ -12,6 +12,7 @@
 using namespace grainflow;
 
 int main(int argc, char** argv) {
+    app::limit_openmp_spinning(argv);  // waiting threads soon sleep: a shared machine
     return app::run_program(argc, argv, [](int argc, char** argv) {
         app::Options opt{"settle_bed", "Builds the layered binary bed and settles it under gravity."};
         programs::add_bed_options(opt);

@@ -70,6 +70,7 @@ struct Run {
 }  // namespace
 
 int main(int argc, char** argv) {
+    app::limit_openmp_spinning(argv);  // waiting threads soon sleep: a shared machine
     return app::run_program(argc, argv, [](int argc, char** argv) {
         // The sweep's own options; every other argument passes to the bed program unchanged.
         const std::set<std::string> own{"medium", "us-over-umf-list", "jobs", "out", "help", "keep-going", "collect"};

@@ -2,5 +2,6 @@
 #include "common/fluidized_bed.hpp"
 
 int main(int argc, char** argv) {
+    grainflow::app::limit_openmp_spinning(argv);  // waiting threads soon sleep: a shared machine
     return grainflow::programs::run_fluidized_bed(argc, argv, "water_bed", grainflow::media::water());
 }

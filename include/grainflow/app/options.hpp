@@ -505,9 +505,10 @@ inline particles::Material material_from(const Options& opt) {
 /// OMP_WAIT_POLICY. A workstation is rarely idle: with another single-threaded job on a 2-core
 /// machine, a 2-thread coupled step with the default spin ran at 0.43 of its 1-thread speed
 /// (the waiting thread spins on the core the other job needs), with 300 spins at 1.10 of it;
-/// on the idle machine 300 spins cost about 1 % (docs/performance.md, "On a shared machine").
+/// on the idle machine 300 spins cost 1-5 % (docs/performance.md, "On a shared machine").
 /// libgomp reads the variable when it loads, before main, so the program starts itself again
-/// with it set (Linux; elsewhere, or when that fails, it goes on as it is).
+/// with it set (Linux; elsewhere, or when that fails, it goes on as it is). Call it first in
+/// `main`, with main's own argv: the program is started again with those arguments.
 inline void limit_openmp_spinning([[maybe_unused]] char** argv) {
 #if defined(__linux__) && defined(_OPENMP)
     if (std::getenv("GOMP_SPINCOUNT") != nullptr || std::getenv("OMP_WAIT_POLICY") != nullptr) return;
@@ -520,7 +521,6 @@ inline void limit_openmp_spinning([[maybe_unused]] char** argv) {
 /// prints `error: <message>` to stderr and gives exit code 2.
 template <class F>
 int run_program(int argc, char** argv, F&& fn) {
-    limit_openmp_spinning(argv);
     try {
         return fn(argc, argv);
     } catch (const std::exception& e) {
