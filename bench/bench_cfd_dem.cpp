@@ -67,10 +67,8 @@ int main(int argc, char** argv) {
             bed = io::read_packing_csv(opt.text("packing"), spec.column, spec.material.density);
             source = "settled packing " + opt.text("packing");
         } else {
-            for (std::string_view o : {"packing", "medium", "us-over-umf", "d-small", "dt-dem", "coupling-interval", "cells",
-                                       "column", "column-diameter", "column-height"})
-                if (opt.given(o))
-                    grainflow::detail::fail("--{} cannot be given with --restart: the run in {} fixes it", o, restart);
+            programs::refuse_run_options(opt, restart,
+                                         {"medium", "us-over-umf", "d-small", "dt-dem", "coupling-interval", "cells"});
             const app::Options run = programs::options_of_checkpoint(restart);
             const std::string program = programs::program_of_checkpoint(restart);
             if (run.text("drag") != "difelice" || run.text("void-fraction") != "divided")

@@ -41,8 +41,7 @@ int main(int argc, char** argv) {
         if (restart.empty()) {
             packing = io::read_packing_csv(opt.text("packing"), column, material.density);
         } else {
-            for (std::string_view o : {"column", "column-diameter", "column-height"})
-                if (opt.given(o)) grainflow::detail::fail("--{} cannot be given with --restart: the run in {} fixes it", o, restart);
+            programs::refuse_run_options(opt, restart);
             const app::Options run = programs::options_of_checkpoint(restart);
             column = programs::column_from(run);
             material = app::material_from(run);

@@ -728,6 +728,18 @@ app::Options options_of_checkpoint(const std::filesystem::path& path) {
     return continued_options(given, name.c_str(), medium);
 }
 
+void refuse_run_options(const app::Options& given, const std::filesystem::path& restart,
+                        std::initializer_list<std::string_view> extra) {
+    auto refuse = [&](std::string_view o) {
+        if (given.given(o))
+            grainflow::detail::fail("--{} cannot be given with --restart: the run in {} fixes it", o, restart.string());
+    };
+    for (std::string_view o : {"column", "column-diameter", "column-height", "youngs-modulus", "poisson-ratio",
+                               "restitution", "friction", "rolling-friction", "density"})
+        refuse(o);
+    for (std::string_view o : extra) refuse(o);
+}
+
 particles::ParticleSet particles_of_checkpoint(const std::filesystem::path& path) {
     particles::ParticleSet bed;
     io::read_checkpoint(path, [&](io::StateReader& r) {

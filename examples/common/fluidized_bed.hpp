@@ -6,6 +6,7 @@
 #include <grainflow/media.hpp>
 #include <grainflow/particles/particle_set.hpp>
 #include <filesystem>
+#include <initializer_list>
 #include <string>
 #include <string_view>
 
@@ -24,6 +25,10 @@ std::string program_of_checkpoint(const std::filesystem::path& path);
 media::Fluid default_medium_of(std::string_view program);
 /// The options of the run in a checkpoint, as --restart continues it.
 app::Options options_of_checkpoint(const std::filesystem::path& path);
+/// For a benchmark that starts from the checkpoint `restart`: giving a column or material option,
+/// or one of `extra`, is an error, since the run in the checkpoint fixes them.
+void refuse_run_options(const app::Options& given, const std::filesystem::path& restart,
+                        std::initializer_list<std::string_view> extra = {});
 /// The particles of a checkpoint in its (spatially sorted) order.
 particles::ParticleSet particles_of_checkpoint(const std::filesystem::path& path);
 
