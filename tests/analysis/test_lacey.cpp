@@ -145,6 +145,23 @@ TEST_CASE("Lacey cell counting and rejection on a hand-built case") {
     CHECK(r.random_variance == Approx(sr).epsilon(1e-14));
     CHECK(r.index == Approx((s0 - s2) / (s0 - sr)).epsilon(1e-14));
 
+    // The same cells by volume (the study defines the index by number; the two differ here).
+    // r^3 weights: large 8, small 3.375 (x 1e-9 m^3, the 4/3 pi cancels). Cell (0,0,0): 16 / 22.75;
+    // cell (1,0,0): 1; cell (0,1,0): 0; phi_m over the 14 counted: 6 large, 8 small -> 48 / 75.
+    LaceyMixingIndex by_volume(geometry::Box3{{0, 0, 0}, {0.03, 0.03, 0.03}},
+                               {.cell = 0.01, .composition = LaceyMixingIndex::Composition::volume});
+    const auto rv = by_volume.evaluate(p);
+    const double pv = 48.0 / 75.0;
+    CHECK(rv.reference_fraction == Approx(pv).epsilon(1e-14));
+    const double s2v = (std::pow(16.0 / 22.75 - pv, 2) + std::pow(1 - pv, 2) + std::pow(0 - pv, 2)) / 2.0;
+    const double s0v = pv * (1 - pv), srv = s0v / 4.0;
+    CHECK(rv.variance == Approx(s2v).epsilon(1e-14));
+    CHECK(rv.index == Approx((s0v - s2v) / (s0v - srv)).epsilon(1e-14));
+    CHECK(std::abs(rv.index - r.index) > 0.05);  // the forms differ on this case
+    // The default is the study's form, by number.
+    LaceyMixingIndex by_default(geometry::Box3{{0, 0, 0}, {0.03, 0.03, 0.03}}, {.cell = 0.01});
+    CHECK(by_default.evaluate(p).index == r.index);
+
     // min_particles = 2 accepts the pair cell.
     LaceyMixingIndex loose(geometry::Box3{{0, 0, 0}, {0.03, 0.03, 0.03}}, {.cell = 0.01, .min_particles = 2, .composition = by_number});
     const auto r2 = loose.evaluate(p);
@@ -164,6 +181,9 @@ TEST_CASE("Lacey cell counting and rejection on a hand-built case") {
     std::getline(in, row);
     CHECK(header.rfind("time_s,cell_size_m,lacey_index,", 0) == 0);
     CHECK(row.rfind("1.5,0.01", 0) == 0);
+    CHECK(header.size() > 12);
+    CHECK(header.substr(header.size() - 12) == ",composition");
+    CHECK(row.substr(row.size() - 7) == ",number");
     CHECK_FALSE(std::getline(in, extra));
 }
 
@@ -196,7 +216,7 @@ TEST_CASE("Lacey by volume: a layered bed of equal masses of 3 and 4 mm beads is
             for (int i = 0; i < 11; ++i)
                 p.add({0.04 / 11 * (i + 0.5), 0.04 / 11 * (j + 0.5), 0.022 + 4e-3 * k}, rs, 2230, 0);
     const geometry::Box3 box{{0, 0, 0}, {0.04, 0.04, 0.04}};
-    LaceyMixingIndex by_volume(box, {.cell = 0.01});
+    LaceyMixingIndex by_volume(box, {.cell = 0.01, .composition = LaceyMixingIndex::Composition::volume});
     LaceyMixingIndex number(box, {.cell = 0.01, .composition = by_number});
     const auto rv = by_volume.evaluate(p), rn = number.evaluate(p);
     INFO("by volume M = " << rv.index << " (phi_m " << rv.reference_fraction << "), by number M = " << rn.index

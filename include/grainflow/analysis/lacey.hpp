@@ -22,7 +22,7 @@ struct LaceyResult {
     double variance = 0.0;         ///< S^2 = sum over valid cells (phi_i - phi_m)^2 / (N - 1)
     double segregated_variance = 0.0;  ///< S0^2 = phi_m (1 - phi_m)
     double random_variance = 0.0;  ///< Sr^2 = phi_m (1 - phi_m) / n_mean
-    double reference_fraction = 0.0;  ///< phi_m: volume (or number) fraction of the reference species
+    double reference_fraction = 0.0;  ///< phi_m: number (or volume) fraction of the reference species
     double mean_occupancy = 0.0;   ///< n_mean: mean particle count of the valid cells
     double rejected_share = 0.0;   ///< rejected / occupied cells
     std::size_t valid_cells = 0;   ///< N: cells with n >= min_particles
@@ -32,11 +32,12 @@ struct LaceyResult {
     std::size_t particles_outside = 0;  ///< particles outside it (not counted)
 };
 
-/// Lacey mixing index over a grid of cubic sampling cells of edge `cell`, as in the reference
-/// study:
+/// Lacey mixing index over a grid of cubic sampling cells of edge `cell`, as the reference study
+/// defines it:
 ///
-///     phi_i = V_ref,i / V_i   (composition of valid cell i, by particle volume, i.e. by mass
-///                              for one density; `Composition::number` counts particles instead)
+///     phi_i = n_ref,i / n_i   (composition of valid cell i by particle count, the study's form;
+///                              `Composition::volume` weighs each particle by its volume instead,
+///                              i.e. by mass for one density)
 ///     S^2   = 1/(N - 1) sum_{valid i} (phi_i - phi_m)^2
 ///     S0^2  = phi_m (1 - phi_m)            (fully segregated)
 ///     Sr^2  = phi_m (1 - phi_m) / n_mean   (random mixture, n_mean = mean occupancy of valid cells)
@@ -47,12 +48,13 @@ struct LaceyResult {
 ///   Cells cut by the cylinder wall are kept as they are (their occupancy is simply lower).
 /// - Valid cells have n >= min_particles (default 3); occupied cells below that are rejected and
 ///   reported as a share of the occupied cells. Empty cells are ignored.
-/// - phi_m is the volume fraction of the reference species over all particles in the grid
-///   (the "domain-averaged composition"), not over the valid cells only.
-/// - Why by volume: the study's bed holds equal masses of 3 and 4 mm beads, so the large ones are
-///   30 % of the particles but half the solid. In the layered start half the cells are all-large;
-///   by number, phi_m = 0.30 and those cells give S^2 = 0.29 > S0^2 = 0.21, a negative index for
-///   a fully segregated bed. By volume, phi_m = 0.5 and the segregated bed gives M = 0.
+/// - phi_m is the fraction of the reference species over all particles in the grid (the
+///   "domain-averaged composition"), not over the valid cells only.
+/// - By number against by volume: the study's bed holds equal masses of 3 and 4 mm beads, so the
+///   large ones are 30 % of the particles but half the solid. In the layered start half the cells
+///   are all-large; by number, phi_m = 0.30 and those cells give S^2 = 0.29 > S0^2 = 0.21, a
+///   negative index for the fully segregated bed; by volume, phi_m = 0.5 and it gives M = 0. Both
+///   reach 1 for a random mixture. Tables say which form they show.
 /// - The reference species is given, or else the species of the largest particle at the first
 ///   evaluation (the large particles, as in the study), then kept.
 /// - M is NaN when fewer than 2 cells are valid or only one species is present.
@@ -61,13 +63,16 @@ class LaceyMixingIndex {
 public:
     static constexpr std::string_view name = "lacey";
 
-    enum class Composition { volume, number };
+    enum class Composition { number, volume };
+    static constexpr std::string_view composition_name(Composition c) {
+        return c == Composition::number ? "number" : "volume";
+    }
 
     struct Params {
         double cell = 7.5e-3;  ///< edge of the cubic sampling cell
         std::size_t min_particles = 3;
         std::optional<std::uint32_t> reference_species{};
-        Composition composition = Composition::volume;
+        Composition composition = Composition::number;  ///< the study's form
     };
 
     LaceyMixingIndex(const geometry::Box3& domain, Params p) : params_(p), lo_(domain.lo) {
@@ -185,12 +190,12 @@ public:
     void write_csv(const std::filesystem::path& path) const {
         detail::CsvFile f(path, "time_s,cell_size_m,lacey_index,variance,segregated_variance,random_variance,"
                                 "reference_fraction,valid_cells,mean_occupancy,occupied_cells,rejected_cells,"
-                                "rejected_share,particles,particles_outside");
+                                "rejected_share,particles,particles_outside,composition");
         for (const auto& r : results_)
             f << r.time << ',' << params_.cell << ',' << r.index << ',' << r.variance << ',' << r.segregated_variance << ','
               << r.random_variance << ',' << r.reference_fraction << ',' << r.valid_cells << ',' << r.mean_occupancy
               << ',' << r.occupied_cells << ',' << r.rejected_cells << ',' << r.rejected_share << ',' << r.particles
-              << ',' << r.particles_outside << '\n';
+              << ',' << r.particles_outside << ',' << composition_name(params_.composition) << '\n';
         f.close();
     }
 
