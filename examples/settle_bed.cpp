@@ -1,6 +1,7 @@
 // settle_bed: builds the layered binary bed (large particles below small ones) and settles it
 // under gravity with no flow; the settled packing starts every fluidization run.
 #include "common/bed_options.hpp"
+#include <grainflow/analysis/bed_height.hpp>
 #include <grainflow/dem/packing.hpp>
 #include <grainflow/io/packing_csv.hpp>
 #include <grainflow/io/summary_json.hpp>
@@ -61,6 +62,17 @@ int main(int argc, char** argv) {
         });
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
+        // The study's rule: where the cross-section-averaged solids fraction falls through 0.05,
+        // here from the particles' exact volume in 1 mm slabs; the holdup is the solids volume
+        // over the column volume below it (the study's 0.093 m and 0.626).
+        const double slab = 1e-3;
+        const auto bins = static_cast<std::size_t>(std::ceil(column.height() / slab));
+        std::vector<double> alpha, z(bins);
+        analysis::solids_fraction_profile(bed, column.cross_section_area(), 0.0, bins * slab, bins, alpha);
+        for (std::size_t k = 0; k < bins; ++k) z[k] = (static_cast<double>(k) + 0.5) * slab;
+        const double h_rule = analysis::BedHeight::evaluate(z, alpha, {});
+        const double holdup = h_rule > 0.0 ? bed.total_volume() / (column.cross_section_area() * h_rule) : 0.0;
+
         std::filesystem::create_directories(out);
         io::write_packing_csv(out / "packing.csv", bed);
         io::ParticleSeries series(out / "particles");
@@ -69,14 +81,19 @@ int main(int argc, char** argv) {
         summary.set("particles", report.particles);
         summary.set("bed_height_m", report.bed_height);
         summary.set("solid_fraction", report.solid_fraction);
+        summary.set("insertion", opt.text("insertion"));
+        summary.set("bed_height_threshold_rule_m", h_rule);
+        summary.set("holdup_threshold_rule", holdup);
         summary.set("settle_time_s", report.settle_time);
         summary.set("dem_steps", report.steps);
         summary.set("kinetic_energy_per_particle_j", report.kinetic_energy_per_particle);
         summary.set("wall_seconds", wall);
         summary.write(out / "summary.json");
         fmt::print("settled {} particles in {:.3f} s simulated ({} steps, {:.1f} s wall): bed height {:.4f} m, "
-                   "solid fraction {:.3f}\n",
-                   report.particles, report.settle_time, report.steps, wall, report.bed_height, report.solid_fraction);
+                   "solid fraction {:.3f} (mean surface); by the study's rule (solids fraction 0.05) {:.4f} m, "
+                   "holdup {:.3f}\n",
+                   report.particles, report.settle_time, report.steps, wall, report.bed_height, report.solid_fraction,
+                   h_rule, holdup);
         fmt::print("results in {}: packing.csv, particles.h5, particles.xdmf, summary.json\n", out.string());
         return 0;
     });

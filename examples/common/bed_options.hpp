@@ -36,6 +36,11 @@ inline void add_bed_options(app::Options& opt, const BedDefaults& d = {}) {
     opt.add_double("d-small", 3e-3, "diameter of the small particles [m]", {.min = 0.0, .min_open = true, .max = 0.1});
     opt.add_double("d-large", 4e-3, "diameter of the large particles [m]", {.min = 0.0, .min_open = true, .max = 0.1});
     opt.add_int("seed", 42, "random seed of the insertion", {.min = 0});
+    opt.add_choice("insertion", "pour", {"pour", "lattice"},
+                   "how the bed is built before it settles: 'pour' (each species in turn, large first, at random "
+                   "positions above the bed, falling under gravity) or 'lattice' (both at once on jittered lattices)");
+    opt.add_double("pour-fill-fraction", 0.25, "solids fraction of each pour's random insertion slab",
+                   {.min = 0.0, .min_open = true, .max = 0.35});
     app::add_material_options(opt);
 }
 
@@ -85,6 +90,8 @@ inline dem::LayeredBedSpec bed_spec_from(const app::Options& opt) {
     if (s.small.mass + s.large.mass <= 0.0) detail::fail("--mass-small and --mass-large are both 0: the bed is empty");
     s.material = app::material_from(opt);
     s.seed = static_cast<std::uint64_t>(opt.integer("seed"));
+    s.insertion = opt.text("insertion") == "lattice" ? dem::BedInsertion::lattice : dem::BedInsertion::pour;
+    s.pour_fill_fraction = opt.real("pour-fill-fraction");
     return s;
 }
 

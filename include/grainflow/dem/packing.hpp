@@ -17,6 +17,17 @@ struct SpeciesAmount {
     double mass = 1.0;
 };
 
+/// How the particles enter the column before they settle.
+enum class BedInsertion {
+    /// Poured, as a DEM user builds a bed: each species in turn (large first) at random,
+    /// non-overlapping positions in a slab above the bed so far, falls under gravity and settles
+    /// before the next is poured.
+    pour,
+    /// Both species at once on jittered cubic lattices (large below small), then settled: quick,
+    /// but a looser packing than a pour gives.
+    lattice,
+};
+
 /// How to build and settle a layered binary bed. Defaults: the reference study's bed.
 struct LayeredBedSpec {
     SpeciesAmount small{3.0e-3, 1.0};
@@ -29,6 +40,8 @@ struct LayeredBedSpec {
     double kinetic_energy_threshold = 1.0e-10;
     double max_settle_time = 5.0;  ///< error if not settled by then
     double check_interval = 0.01;  ///< simulated seconds between kinetic-energy checks
+    BedInsertion insertion = BedInsertion::pour;
+    double pour_fill_fraction = 0.25;  ///< solids fraction of each pour's insertion slab
 };
 
 /// Bed height and solid fraction of a packing. The bed height is the mean over the column's
@@ -132,22 +145,63 @@ inline particles::ParticleSet insert_layered_binary_bed(const geometry::Column& 
 }
 
 /// Builds and settles the layered binary bed of the reference study (or any such bed).
-/// Species 0 are the small particles, species 1 the large ones.
+/// Species 0 are the small particles, species 1 the large ones. With `BedInsertion::pour` the
+/// large particles are poured and settled first, then the small ones onto them; the report's
+/// settle time and steps are those of both pours.
 template <ContactLaw Law = HertzMindlin, RollingResistance Rolling = rolling::ConstantTorque>
 std::pair<particles::ParticleSet, BedReport> layered_binary_bed(
     const geometry::Column& column, const LayeredBedSpec& spec,
     const std::function<void(double, double)>& progress = {}) {
-    auto p = insert_layered_binary_bed(column, spec);
     particles::SpeciesTable species({spec.material, spec.material}, spec.material);
     DemSettings s;
     s.time_step = spec.time_step;
     s.threads = spec.threads;
-    DemSolver<Law, Rolling> dem(std::move(p), species, column, s);
-    BedReport r = settle(dem, spec.kinetic_energy_threshold, spec.max_settle_time, spec.check_interval, progress);
-    auto out = dem.particles();
-    for (auto& v : out.velocity) v.setZero();
-    for (auto& w : out.angular_velocity) w.setZero();
-    return {std::move(out), r};
+    // Settles p and adds the time, steps and wall time to those of the pours before (in r).
+    auto settled = [&](particles::ParticleSet p, BedReport& r) {
+        const BedReport before = r;
+        const double t0 = before.settle_time;
+        DemSolver<Law, Rolling> dem(std::move(p), species, column, s);
+        r = settle(dem, spec.kinetic_energy_threshold, spec.max_settle_time, spec.check_interval,
+                   [&](double t, double ke) {
+                       if (progress) progress(t0 + t, ke);
+                   });
+        r.settle_time += t0;
+        r.steps += before.steps;
+        r.wall_seconds += before.wall_seconds;
+        auto out = dem.particles();
+        for (auto& v : out.velocity) v.setZero();
+        for (auto& w : out.angular_velocity) w.setZero();
+        return out;
+    };
+    BedReport r;
+    if (spec.insertion == BedInsertion::lattice) {
+        auto out = settled(insert_layered_binary_bed(column, spec), r);
+        return {std::move(out), r};
+    }
+    spec.material.validate("bed material");
+    const double rho = spec.material.density;
+    const std::size_t n_large = particles::particle_count_for_mass(spec.large.mass, spec.large.diameter, rho);
+    const std::size_t n_small = particles::particle_count_for_mass(spec.small.mass, spec.small.diameter, rho);
+    Random rng(spec.seed);
+    particles::ParticleSet p;
+    p.reserve(n_large + n_small);
+    particles::insert_random_slab(p, column, n_large, 0.5 * spec.large.diameter, rho, 1, 0.0, rng,
+                                  spec.pour_fill_fraction);
+    if (n_large > 0) {
+        p = settled(std::move(p), r);
+        // Back in insertion (id) order: the solver sorts spatially, and the small ones' ids follow
+        // the last particle's.
+        std::vector<std::uint32_t> by_id(p.size());
+        for (std::uint32_t i = 0; i < by_id.size(); ++i) by_id[i] = i;
+        std::sort(by_id.begin(), by_id.end(), [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
+        p.permute(by_id);
+    }
+    double top = 0.0;  // the small ones are poured from just above the settled large ones
+    for (std::size_t i = 0; i < p.size(); ++i) top = std::max(top, p.position[i].z() + p.radius[i]);
+    particles::insert_random_slab(p, column, n_small, 0.5 * spec.small.diameter, rho, 0, top, rng,
+                                  spec.pour_fill_fraction);
+    if (n_small > 0) p = settled(std::move(p), r);
+    return {std::move(p), r};
 }
 
 }  // namespace grainflow::dem

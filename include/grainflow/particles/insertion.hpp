@@ -63,4 +63,78 @@ inline double insert_lattice_layers(ParticleSet& p, const geometry::Column& colu
     return z - 0.5 * a;
 }
 
+/// Inserts `count` spheres of one size at random, non-overlapping positions in a horizontal slab
+/// of the column, as a DEM user pours a bed (random sequential addition, like LIGGGHTS's
+/// `fix insert/pack`). The slab starts at `z_floor` (its lowest centre is z_floor + radius) and is
+/// tall enough that the spheres fill `fill_fraction` of it; centres keep `radius` from the wall.
+/// Only the spheres inserted by this call are checked for overlap, so z_floor must be above
+/// everything already in the column. Returns the top of the slab (highest possible centre +
+/// radius). Deterministic for a given generator state.
+inline double insert_random_slab(ParticleSet& p, const geometry::Column& column, std::size_t count, double radius,
+                                 double density, std::uint32_t species, double z_floor, Random& rng,
+                                 double fill_fraction = 0.25) {
+    if (count == 0) return z_floor;
+    require_in_range("pour fill fraction", fill_fraction, 0.0, 0.35, true,
+                     "Give the solids fraction of the insertion slab, e.g. 0.25; random sequential addition "
+                     "jams near 0.38");
+    const geometry::Box3 box = column.bounding_box();
+    const double margin = radius + 1e-9;
+    // Area the centres may take (the wall margin removed), then the slab height for the fill.
+    const double area = column.is_cylinder()
+                            ? pi * (column.radius() - margin) * (column.radius() - margin)
+                            : (box.extent().x() - 2 * margin) * (box.extent().y() - 2 * margin);
+    if (!(area > 0.0))
+        grainflow::detail::fail("particles of diameter {} m do not fit in the cross-section of the column ({})",
+                                2 * radius, column.describe());
+    const double volume = static_cast<double>(count) * sphere_volume(radius);
+    const double slab = volume / (area * fill_fraction);
+    const double z_lo = z_floor + radius, z_hi = z_lo + slab;
+    if (z_hi + radius > column.height())
+        grainflow::detail::fail("pouring {} particles of diameter {} m needs an insertion slab up to {:.4g} m, above the "
+                                "column's height {} m ({}): use a taller column or less mass",
+                                count, 2 * radius, z_hi + radius, column.height(), column.describe());
+    // Hash grid of cell >= one diameter: an overlap can only be with the 27 cells around.
+    const double cell = 2.0 * radius;
+    const auto nx = static_cast<std::size_t>(std::max(1.0, std::floor(box.extent().x() / cell)));
+    const auto ny = static_cast<std::size_t>(std::max(1.0, std::floor(box.extent().y() / cell)));
+    const auto nz = static_cast<std::size_t>(std::max(1.0, std::floor((z_hi - z_lo) / cell) + 1));
+    const double hx = box.extent().x() / nx, hy = box.extent().y() / ny, hz = std::max(cell, (z_hi - z_lo) / nz);
+    auto index = [&](const Vec3& x, long d[3]) {
+        d[0] = std::clamp(static_cast<long>((x.x() - box.lo.x()) / hx), 0L, static_cast<long>(nx) - 1);
+        d[1] = std::clamp(static_cast<long>((x.y() - box.lo.y()) / hy), 0L, static_cast<long>(ny) - 1);
+        d[2] = std::clamp(static_cast<long>((x.z() - z_lo) / hz), 0L, static_cast<long>(nz) - 1);
+    };
+    std::vector<std::vector<Vec3>> grid(nx * ny * nz);
+    const double min_sq = 4.0 * radius * radius;
+    constexpr int max_attempts = 100000;
+    for (std::size_t n = 0; n < count; ++n) {
+        int attempt = 0;
+        for (;; ++attempt) {
+            if (attempt == max_attempts)
+                grainflow::detail::fail("pouring: no free place for particle {} of {} (diameter {} m) after {} random "
+                                        "tries; lower the pour fill fraction {} ",
+                                        n + 1, count, 2 * radius, max_attempts, fill_fraction);
+            const Vec3 x(rng.uniform(box.lo.x(), box.hi.x()), rng.uniform(box.lo.y(), box.hi.y()),
+                         rng.uniform(z_lo, z_hi));
+            if (!column.contains_xy(x.x(), x.y(), margin)) continue;
+            long d[3];
+            index(x, d);
+            bool free = true;
+            for (long k = std::max(0L, d[2] - 1); free && k <= std::min<long>(nz - 1, d[2] + 1); ++k)
+                for (long j = std::max(0L, d[1] - 1); free && j <= std::min<long>(ny - 1, d[1] + 1); ++j)
+                    for (long i = std::max(0L, d[0] - 1); free && i <= std::min<long>(nx - 1, d[0] + 1); ++i)
+                        for (const Vec3& q : grid[(static_cast<std::size_t>(k) * ny + j) * nx + i])
+                            if ((q - x).squaredNorm() < min_sq) {
+                                free = false;
+                                break;
+                            }
+            if (!free) continue;
+            grid[(static_cast<std::size_t>(d[2]) * ny + d[1]) * nx + d[0]].push_back(x);
+            p.add(x, radius, density, species);
+            break;
+        }
+    }
+    return z_hi + radius;
+}
+
 }  // namespace grainflow::particles
