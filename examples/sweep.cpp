@@ -87,7 +87,10 @@ int main(int argc, char** argv) {
                     own_argv.push_back(argv[++i]);
                 continue;
             }
-            for (const char* banned : {"us", "us-over-umf", "dry-run"})
+            if (name == "dry-run")
+                grainflow::detail::fail("--dry-run cannot be given to sweep: check the options of one run with "
+                                        "water_bed --dry-run (or air_bed) instead");
+            for (const char* banned : {"us", "us-over-umf"})
                 if (name == banned)
                     grainflow::detail::fail("--{} cannot be given to sweep: it sets the superficial velocity of each run "
                                             "itself; give the values with --us-over-umf-list",
@@ -117,10 +120,14 @@ int main(int argc, char** argv) {
         if (!collect && !fs::exists(bin))
             grainflow::detail::fail("sweep needs {} next to it ({} not found); build the target {}", bin.filename().string(),
                                     bin.string(), bin.filename().string());
-        std::vector<double> xs = opt.real_list("us-over-umf-list");
-        std::sort(xs.begin(), xs.end());
-        if (std::adjacent_find(xs.begin(), xs.end()) != xs.end())
-            grainflow::detail::fail("--us-over-umf-list holds a value twice; give each Us/Umf once");
+        const std::vector<double> xs = opt.real_list("us-over-umf-list");
+        if (xs.empty())
+            grainflow::detail::fail("--us-over-umf-list is empty: give at least one Us/Umf, e.g. 0.5,1,1.5,2,2.5,3");
+        for (std::size_t k = 1; k < xs.size(); ++k)
+            if (!(xs[k] > xs[k - 1]))
+                grainflow::detail::fail("--us-over-umf-list {} follows {}: give the values increasing, each once "
+                                        "(e.g. 0.5,1,1.5,2,2.5,3)",
+                                        xs[k], xs[k - 1]);
         for (double x : xs)
             if (!(x > 0.0))
                 grainflow::detail::fail("--us-over-umf-list value {} is out of range: each Us/Umf must be > 0", x);

@@ -112,6 +112,18 @@ set_tests_properties("programs: sweep --collect refuses bed options" PROPERTIES
 add_test(NAME "programs: sweep refuses --us" COMMAND sweep --us 0.1)
 set_tests_properties("programs: sweep refuses --us" PROPERTIES PASS_REGULAR_EXPRESSION "error: --us cannot be given to sweep")
 
+add_test(NAME "programs: sweep refuses an unsorted Us/Umf list" COMMAND sweep --us-over-umf-list 1,3,2 --out ${_ex_work}/sweep_unsorted)
+set_tests_properties("programs: sweep refuses an unsorted Us/Umf list" PROPERTIES
+  PASS_REGULAR_EXPRESSION "error: --us-over-umf-list 2 follows 3")
+add_test(NAME "programs: water_bed refuses a PDF time beyond --end-time"
+         COMMAND water_bed --packing ${_packing} --end-time 0.01 --pdf-times 0,0.02 --dry-run)
+set_tests_properties("programs: water_bed refuses a PDF time beyond --end-time" PROPERTIES
+  PASS_REGULAR_EXPRESSION "error: --pdf-times 0.02 s is after --end-time 0.01 s")
+add_test(NAME "programs: water_bed refuses a Lacey window that ends before it starts"
+         COMMAND water_bed --packing ${_packing} --end-time 0.01 --lacey-from 0.5 --dry-run)
+set_tests_properties("programs: water_bed refuses a Lacey window that ends before it starts" PROPERTIES
+  PASS_REGULAR_EXPRESSION "error: --lacey-from 0.5 s is after --end-time 0.01 s")
+
 # plot.py on the sweep (and its runs), when Python 3 with numpy and matplotlib is there.
 set(_plot_python "")
 foreach(_py /usr/bin/python3 python3)

@@ -6,6 +6,7 @@
 #include <grainflow/analysis/bed_height.hpp>
 #include <grainflow/analysis/coordination.hpp>
 #include <grainflow/analysis/fluid_fluctuation.hpp>
+#include <grainflow/analysis/force_balance.hpp>
 #include <grainflow/analysis/force_pdf.hpp>
 #include <grainflow/analysis/lacey.hpp>
 #include <grainflow/analysis/mid_plane.hpp>
@@ -47,15 +48,19 @@ struct AnalysisSpec {
     double every = 0.01;  ///< simulated seconds between analyser samples (and timeseries rows)
     std::vector<double> lacey_cells{0.005, 0.0075, 0.01};
     std::size_t lacey_min_particles = 3;
+    analysis::LaceyMixingIndex::Composition lacey_composition = analysis::LaceyMixingIndex::Composition::number;
     std::vector<std::uint64_t> trajectory_ids;  ///< empty: two per species, chosen from the bed
     std::vector<double> mid_plane_times;        ///< empty: the start of the averaging window and the end
     std::size_t pdf_bins = 50;
+    std::vector<double> pdf_times;  ///< instants of the single-sample PDFs (the study: 0, 2, 2.2, 16.8 s)
+    double lacey_from = -1.0, radial_from = -1.0, axial_from = -1.0;  ///< window starts; < 0: --average-from
     double bed_threshold = 0.05;
 };
 
 /// A run: its model (bed_model.hpp) and what the program does around it.
 struct RunSpec : BedModelSpec {
     double end_time = 0.5, write_every = 0.1, average_from = -1.0, progress_every = 10.0;
+    double stop_at = 0.0;  ///< > 0: stop at this simulated time as if interrupted (--stop-at)
     std::filesystem::path out;
     std::string program;
     double d_small = 3e-3, d_large = 4e-3;
@@ -84,6 +89,13 @@ std::string cell_tag(double cell) {
     return t + "mm";
 }
 
+/// "t2p2s" for 2.2 s: an instant in a file or checkpoint name.
+std::string time_tag(double t) {
+    std::string s = fmt::format("t{:g}s", t);
+    std::replace(s.begin(), s.end(), '.', 'p');
+    return s;
+}
+
 /// Every analyser of a run, sampled together every `AnalysisSpec::every` seconds.
 struct RunAnalysers {
     std::vector<analysis::LaceyMixingIndex> lacey;
@@ -97,6 +109,9 @@ struct RunAnalysers {
     std::optional<analysis::DragForcePdf> drag_pdf;
     std::optional<analysis::FluidVelocityFluctuation> fluctuation;
     std::optional<analysis::MidPlane> mid_plane;
+    std::optional<analysis::VerticalForceBalance> force_balance;
+    std::vector<analysis::ContactForcePdf> contact_pdf_at;  ///< one per --pdf-times instant
+    std::vector<analysis::DragForcePdf> drag_pdf_at;
     std::vector<double> coordination_times;
     double wall_seconds = 0.0;
 
@@ -116,6 +131,9 @@ struct RunAnalysers {
         optional("drag_force_pdf", drag_pdf);
         optional("fluid_velocity_fluctuation", fluctuation);
         optional("mid_plane", mid_plane);
+        optional("force_balance", force_balance);
+        for (auto& a : contact_pdf_at) f("contact_force_pdf_" + time_tag(a.params().t_start), a);
+        for (auto& a : drag_pdf_at) f("drag_force_pdf_" + time_tag(a.params().t_start), a);
     }
     /// Restart state: every analyser's accumulators (their parameters come from the options).
     template <class V>
@@ -140,6 +158,10 @@ struct RunAnalysers {
         drag_pdf->write_csv(dir / "drag_force_pdf.csv");
         fluctuation->write_csv(dir / "fluid_velocity_fluctuation.csv");
         mid_plane->write_csv(dir / "mid_plane.csv");
+        force_balance->write_csv(dir / "force_balance.csv");
+        for (const auto& a : contact_pdf_at)
+            a.write_csv(dir / fmt::format("contact_force_pdf_{}.csv", time_tag(a.params().t_start)));
+        for (const auto& a : drag_pdf_at) a.write_csv(dir / fmt::format("drag_force_pdf_{}.csv", time_tag(a.params().t_start)));
     }
 };
 
@@ -272,22 +294,35 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     RunAnalysers an;
     if (as.enabled) {
         for (double c : as.lacey_cells) {
-            an.lacey.emplace_back(spec.column, analysis::LaceyMixingIndex::Params{c, as.lacey_min_particles, large_species});
+            an.lacey.emplace_back(spec.column, analysis::LaceyMixingIndex::Params{c, as.lacey_min_particles, large_species, as.lacey_composition});
             if (std::abs(c - 0.0075) < 1e-9) an.lacey_headline = an.lacey.size() - 1;
         }
         an.trajectories.emplace(ps.trajectory_ids);
         const double r_max = spec.column.is_cylinder() ? spec.column.radius()
                                                        : 0.5 * std::min(spec.column.width_x(), spec.column.width_y());
-        an.radial.emplace(analysis::RadialProfile::Params{.r_max = r_max, .bins = 10, .t_start = average_from});
+        auto from = [&](double t) { return t >= 0.0 ? t : average_from; };
+        an.radial.emplace(analysis::RadialProfile::Params{.r_max = r_max, .bins = 10, .t_start = from(as.radial_from)});
         const auto zbins = static_cast<std::size_t>(std::clamp(std::lround(spec.column.height() / (2.0 * spec.d_large)), 10L, 200L));
         an.axial.emplace(analysis::AxialProfile::Params{.z_min = 0.0, .z_max = spec.column.height(), .bins = zbins,
-                                                        .t_start = average_from});
+                                                        .t_start = from(as.axial_from)});
         const Vec3 g = model.dem().settings().gravity;
         an.contact_pdf.emplace(analysis::ContactForcePdf::Params{.bins = as.pdf_bins, .t_start = average_from, .gravity = g});
         an.drag_pdf.emplace(analysis::DragForcePdf::Params{.bins = as.pdf_bins, .t_start = average_from, .gravity = g});
         an.fluctuation.emplace(grid, analysis::FluidVelocityFluctuation::Params{.t_start = average_from, .interval = as.every});
         an.mid_plane.emplace(grid, analysis::MidPlane::Params{ps.mid_plane_times, {}});
+        an.force_balance.emplace(analysis::VerticalForceBalance::Params{.area = spec.column.cross_section_area(),
+                                                                        .fluid_density = spec.medium.density,
+                                                                        .gravity_z = g.z(),
+                                                                        .t_start = average_from});
+        // An instant's PDF is one sample: the window [t, t] (t on the sampling grid, checked with the options).
+        for (double t : as.pdf_times) {
+            an.contact_pdf_at.emplace_back(
+                analysis::ContactForcePdf::Params{.bins = as.pdf_bins, .t_start = t, .t_end = t, .gravity = g});
+            an.drag_pdf_at.emplace_back(
+                analysis::DragForcePdf::Params{.bins = as.pdf_bins, .t_start = t, .t_end = t, .gravity = g});
+        }
     }
+    const std::size_t n_walls = spec.column.walls().size();
     // Sample every analyser at `t` (one coupling step has just ended, or t = 0).
     auto analyse = [&](double t) {
         const auto t0 = clock::now();
@@ -303,6 +338,11 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
         an.drag_pdf->sample(t, p);
         an.fluctuation->sample(t, model.fluid());
         an.mid_plane->sample(t, model.fluid(), p);
+        double side = 0.0;  // walls: floor, lid, then the sides
+        for (std::size_t w = 2; w < n_walls; ++w) side += model.dem().wall_force_z(w);
+        an.force_balance->sample(t, p, model.dem().wall_force_z(0), model.dem().wall_force_z(1), side);
+        for (auto& a : an.contact_pdf_at) a.sample(t, p);
+        for (auto& a : an.drag_pdf_at) a.sample(t, p);
         an.wall_seconds += std::chrono::duration<double>(clock::now() - t0).count();
     };
 
@@ -339,10 +379,21 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
         grainflow::detail::fail("--end-time {} s is not after the time of the checkpoint {} ({:.6g} s): give a later "
                                 "end time to continue the run",
                                 spec.end_time, spec.restart.string(), model.time());
+    // --stop-at: the last step this process takes; the run's outputs are those of a run interrupted
+    // there (the end-of-run files are not written), so they compare row for row with the full run's.
+    const std::uint64_t last_step =
+        spec.stop_at > 0.0 ? std::min(steps, static_cast<std::uint64_t>(std::llround(spec.stop_at / model.cfd_time_step())))
+                           : steps;
+    if (spec.stop_at > 0.0 && last_step <= model.coupling_steps())
+        grainflow::detail::fail("--stop-at {} s is not after the run's time {:.6g} s: give a later time, at most "
+                                "--end-time {} s",
+                                spec.stop_at, model.time(), spec.end_time);
 
     std::filesystem::create_directories(spec.out);
+    // top_layer_solids_fraction and within_50mm_of_lid (share of the particles whose centre is
+    // within 0.05 m of the lid): the evidence of a layer held against the lid (theory.md).
     std::vector<std::string> columns{"time", "bed_height", "pressure_drop", "max_courant", "max_overlap_ratio",
-                                     "pressure_iterations"};
+                                     "pressure_iterations", "top_layer_solids_fraction", "within_50mm_of_lid"};
     if (as.enabled) {
         for (const auto& l : an.lacey) columns.push_back("lacey_index_" + cell_tag(l.params().cell));
         columns.insert(columns.end(), {"msd_small_m2", "msd_large_m2", "coordination_mean"});
@@ -375,7 +426,7 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     double bed_wall = 0.0, health_wall = 0.0, output_wall = 0.0;
     model.reset_timings();  // the time split covers this process's steps
     const std::uint64_t first_step = model.coupling_steps() + 1;
-    for (std::uint64_t s = first_step; s <= steps; ++s) {
+    for (std::uint64_t s = first_step; s <= last_step; ++s) {
         try {
             model.step();
             const auto th = clock::now();
@@ -408,7 +459,12 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
             bed_height.sample(t, z, profile);
             if (as.enabled) analyse(t);
             const auto& fs = model.fluid().last_stats();
-            row = {t, height, dp, fs.max_courant, health.last().overlap.ratio, static_cast<double>(fs.pressure_iterations)};
+            std::size_t near_lid = 0;
+            const double z_band = spec.column.height() - 0.05;
+            for (std::size_t i = 0; i < p.size(); ++i) near_lid += p.position[i].z() > z_band;
+            row = {t, height, dp, fs.max_courant, health.last().overlap.ratio, static_cast<double>(fs.pressure_iterations),
+                   health.last().top_layer_solids_fraction,
+                   p.empty() ? 0.0 : static_cast<double>(near_lid) / static_cast<double>(p.size())};
             if (as.enabled) {
                 for (const auto& l : an.lacey) row.push_back(l.results().back().index);
                 const auto& m = an.msd.samples().back().msd;
@@ -434,14 +490,14 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
                 output_wall -= analysers_csv;  // counted with the analysers
             }
         }
-        if (checkpoint_stride > 0 && (s % checkpoint_stride == 0 || s == steps)) {
+        if (checkpoint_stride > 0 && (s % checkpoint_stride == 0 || s == steps || s == last_step)) {
             write_checkpoint(checkpoint_path);
             last_checkpoint_time = t;
         }
         const auto now = clock::now();
         output_wall += std::chrono::duration<double>(now - to).count();
         const double wall = std::chrono::duration<double>(now - wall_start).count();
-        if (std::chrono::duration<double>(now - last_progress).count() >= spec.progress_every || s == steps) {
+        if (std::chrono::duration<double>(now - last_progress).count() >= spec.progress_every || s == last_step) {
             const double rate = (t - start_time) / wall * 3600.0;
             fmt::print("  t = {:.4f} s of {:.4g} | wall {:.0f} s | ETA {:.0f} s | {:.3g} simulated s per wall hour | "
                        "dP {:.1f} Pa, H {:.4f} m\n",
@@ -449,6 +505,13 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
             std::fflush(stdout);
             last_progress = now;
         }
+    }
+    if (last_step < steps) {
+        fmt::print("{}: stopped at t = {:.6g} s as --stop-at asked; the outputs are those of a run interrupted there "
+                   "(no summary){}\n",
+                   spec.program, model.time(),
+                   checkpoint_stride > 0 ? fmt::format("; --restart {} continues it", checkpoint_path.string()) : "");
+        return 0;
     }
     const double wall = std::chrono::duration<double>(clock::now() - wall_start).count();
     const auto& tm = model.timings();
@@ -481,18 +544,23 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     summary.set("particle_density_kg_m3", spec.material.density);
     summary.set("fluid_density_kg_m3", spec.medium.density);
     summary.set("fluid_viscosity_pa_s", spec.medium.viscosity);
+    const double lacey_from = as.lacey_from >= 0.0 ? as.lacey_from : average_from;
     if (as.enabled) {
+        summary.set("lacey_from_s", lacey_from);
+        summary.set("radial_profile_from_s", an.radial->params().t_start);
+        summary.set("axial_profile_from_s", an.axial->params().t_start);
         const auto window_values = [&](auto&& get, const auto& results) {
             std::vector<double> v;
             for (const auto& r : results)
-                if (r.time >= average_from - 1e-12) v.push_back(get(r));
+                if (r.time >= lacey_from - 1e-12) v.push_back(get(r));
             return finite_mean(v);
         };
+        summary.set("lacey_composition", std::string(analysis::LaceyMixingIndex::composition_name(as.lacey_composition)));
         for (std::size_t k = 0; k < an.lacey.size(); ++k) {
             const auto& l = an.lacey[k];
             const std::string tag = cell_tag(l.params().cell);
             const auto& r = l.results();
-            const double m = l.mean_index(average_from - 1e-12);
+            const double m = l.mean_index(lacey_from - 1e-12);
             if (k == an.lacey_headline) set_or_undefined(summary, "lacey_mean", m);
             set_or_undefined(summary, "lacey_mean_" + tag, m);
             set_or_undefined(summary, "lacey_final_" + tag, r.back().index);
@@ -533,6 +601,17 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
         };
         pdf_means(*an.contact_pdf, "contact_force");
         pdf_means(*an.drag_pdf, "drag_force");
+        for (const auto& a : an.contact_pdf_at) pdf_means(a, "contact_force_" + time_tag(a.params().t_start));
+        for (const auto& a : an.drag_pdf_at) pdf_means(a, "drag_force_" + time_tag(a.params().t_start));
+        // Where the weight goes (analysis/force_balance.hpp), per unit cross-section, over the window.
+        const auto fb = an.force_balance->means();
+        set_or_undefined(summary, "force_balance_weight_net_pa", fb.weight_net);
+        set_or_undefined(summary, "force_balance_fluid_net_pa", fb.fluid_net);
+        set_or_undefined(summary, "force_balance_floor_pa", fb.floor);
+        set_or_undefined(summary, "force_balance_lid_pa", fb.lid);
+        set_or_undefined(summary, "force_balance_side_wall_pa", fb.side);
+        set_or_undefined(summary, "force_balance_momentum_rate_pa", fb.momentum_rate);
+        set_or_undefined(summary, "force_balance_residual_pa", fb.residual);
         summary.set("mid_plane_snapshots", an.mid_plane->snapshots());
         an.write(spec.out);
     }
@@ -560,9 +639,10 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     fmt::print("{}: dP {:.1f} +- {:.1f} Pa (bed weight {:.1f} Pa), bed height {:.4f} m, {} particles, {} lost\n",
                spec.program, pressure.mean(), pressure.std_dev(), weight, h_mean, p.size(), n0 - p.size());
     if (as.enabled && !an.lacey.empty())
-        fmt::print("analysis: Lacey ({}) {:.3f}, MSD small {:.3g} m2, large {:.3g} m2, u'_fz {:.3g} m/s; analysers "
+        fmt::print("analysis: Lacey ({}, by {}) {:.3f}, MSD small {:.3g} m2, large {:.3g} m2, u'_fz {:.3g} m/s; analysers "
                    "took {:.3f} s of {:.1f} s wall ({:.2f} % of the rest)\n",
-                   cell_tag(an.lacey[an.lacey_headline].params().cell), an.lacey[an.lacey_headline].mean_index(average_from - 1e-12),
+                   cell_tag(an.lacey[an.lacey_headline].params().cell),
+                   analysis::LaceyMixingIndex::composition_name(as.lacey_composition), an.lacey[an.lacey_headline].mean_index(lacey_from - 1e-12),
                    an.msd.final_msd(small_species), an.msd.final_msd(large_species), an.fluctuation->value(),
                    an.wall_seconds, wall, 100.0 * an.wall_seconds / std::max(wall - an.wall_seconds, 1e-9));
     const double analyser_wall = an.wall_seconds + bed_wall;
@@ -621,15 +701,28 @@ app::Options make_options(const char* name, const media::Fluid& default_medium) 
     opt.add_double_list("lacey-cells", {0.005, 0.0075, 0.01}, "Lacey sampling cell edges [m], one lacey_<size>.csv each",
                         {.min = 1e-4, .max = 1.0});
     opt.add_int("lacey-min-particles", 3, "Lacey: cells with fewer particles are rejected", {.min = 1, .max = 100000});
+    opt.add_choice("lacey-composition", "number", {"number", "volume"},
+                   "Lacey: a cell's composition by particle count (the study's definition) or by particle volume");
     opt.add_int_list("trajectory-ids", {}, "particle ids to follow (default: two per species, at the quartiles of height)",
                      {.min = 0});
     opt.add_double_list("mid-plane-times", {}, "times of the mid-plane snapshots [s] (default: --average-from and --end-time)",
                         {.min = 0.0});
     opt.add_int("pdf-bins", 50, "bins of the contact-force and drag-force PDFs", {.min = 1, .max = 100000});
+    opt.add_double_list("pdf-times", {},
+                        "instants of single-sample contact- and drag-force PDFs, one CSV each (the study: 0,2,2.2,16.8) [s]",
+                        {.min = 0.0});
+    opt.add_double("lacey-from", -1, "start of the Lacey averaging window [s] (default: --average-from)", {.min = -1});
+    opt.add_double("radial-profile-from", -1,
+                   "start of the radial particle-velocity profile's window [s] (default: --average-from)", {.min = -1});
+    opt.add_double("axial-profile-from", -1,
+                   "start of the axial RMS particle-velocity profile's window [s] (default: --average-from)", {.min = -1});
     opt.add_double("bed-threshold", 0.05, "solids fraction at the bed surface (bed height rule)",
                    {.min = 0.0, .min_open = true, .max = 1.0});
     opt.add_double("checkpoint-every", 1.0,
                    "simulated time between checkpoints DIR/checkpoint.h5 (also written at the end) [s]; 0: none",
+                   {.min = 0.0, .max = 1e4});
+    opt.add_double("stop-at", 0.0,
+                   "stop at this simulated time as if interrupted, the outputs written up to it (0: run to --end-time) [s]",
                    {.min = 0.0, .max = 1e4});
     opt.add_string("restart", "", "continue the run of this checkpoint to --end-time (the other options are the run's own)");
     opt.add_flag("dry-run", "check every option and the packing, print the setup and exit (nothing is run or written)");
@@ -638,7 +731,8 @@ app::Options make_options(const char* name, const media::Fluid& default_medium) 
 
 /// Options a continued run may change; every other option is the run's own, from its checkpoint.
 bool continuable(std::string_view option) {
-    for (std::string_view c : {"end-time", "out", "threads", "progress-every", "checkpoint-every", "restart", "dry-run"})
+    for (std::string_view c :
+         {"end-time", "stop-at", "out", "threads", "progress-every", "checkpoint-every", "restart", "dry-run"})
         if (option == c) return true;
     return false;
 }
@@ -760,6 +854,11 @@ int run_fluidized_bed(int argc, char** argv, const char* name, const media::Flui
         spec.program = name;
         const dem::LayeredBedSpec bed_spec = bed_spec_from(opt);
         spec.end_time = opt.real("end-time");
+        spec.stop_at = opt.real("stop-at");
+        if (spec.stop_at > spec.end_time)
+            grainflow::detail::fail("--stop-at {} s is after --end-time {} s: give a time within the run, or leave "
+                                    "--stop-at out",
+                                    spec.stop_at, spec.end_time);
         spec.write_every = opt.real("write-every");
         spec.average_from = opt.real("average-from");
         spec.progress_every = opt.real("progress-every");
@@ -775,9 +874,33 @@ int run_fluidized_bed(int argc, char** argv, const char* name, const media::Flui
         as.every = opt.real("analyse-every");
         as.lacey_cells = opt.real_list("lacey-cells");
         as.lacey_min_particles = static_cast<std::size_t>(opt.integer("lacey-min-particles"));
+        as.lacey_composition = opt.text("lacey-composition") == "volume" ? analysis::LaceyMixingIndex::Composition::volume
+                                                                         : analysis::LaceyMixingIndex::Composition::number;
         for (auto id : opt.int_list("trajectory-ids")) as.trajectory_ids.push_back(static_cast<std::uint64_t>(id));
         as.mid_plane_times = opt.real_list("mid-plane-times");
         as.pdf_bins = static_cast<std::size_t>(opt.integer("pdf-bins"));
+        as.pdf_times = opt.real_list("pdf-times");
+        as.lacey_from = opt.real("lacey-from");
+        as.radial_from = opt.real("radial-profile-from");
+        as.axial_from = opt.real("axial-profile-from");
+        for (double t : as.pdf_times) {
+            if (t > spec.end_time)
+                grainflow::detail::fail("--pdf-times {} s is after --end-time {} s: give instants within the run",
+                                        t, spec.end_time);
+            const double k = t / as.every;
+            if (std::abs(k - std::round(k)) > 1e-6)
+                grainflow::detail::fail("--pdf-times {} s is not a sampling instant (a multiple of --analyse-every {} s): "
+                                        "give e.g. {} s",
+                                        t, as.every, std::round(k) * as.every);
+        }
+        for (std::size_t k = 1; k < as.pdf_times.size(); ++k)
+            if (!(as.pdf_times[k] > as.pdf_times[k - 1]))
+                grainflow::detail::fail("--pdf-times must increase: {} s follows {} s", as.pdf_times[k], as.pdf_times[k - 1]);
+        for (auto [option, t] : {std::pair{"lacey-from", as.lacey_from}, std::pair{"radial-profile-from", as.radial_from},
+                                 std::pair{"axial-profile-from", as.axial_from}})
+            if (t > spec.end_time)
+                grainflow::detail::fail("--{} {} s is after --end-time {} s: the window would end before it starts",
+                                        option, t, spec.end_time);
         as.bed_threshold = opt.real("bed-threshold");
         if (as.every > spec.end_time)
             grainflow::detail::fail("--analyse-every {} s is longer than --end-time {} s: no analyser sample would be "

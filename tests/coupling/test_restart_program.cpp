@@ -3,6 +3,7 @@
 #include "program_run.hpp"
 #include <catch2/catch.hpp>
 #include <grainflow/io/hdf5.hpp>
+#include <algorithm>
 #include <filesystem>
 #include <set>
 #include <string>
@@ -129,4 +130,33 @@ TEST_CASE("health (program): beads too soft for their weight stop water_bed, nam
     CHECK_THAT(r.err, Catch::Contains((out / "checkpoint.h5").string()));
     // The stop left no temporary behind.
     for (const auto& e : fs::directory_iterator(out)) CHECK(e.path().filename().string().find(".tmp.") == std::string::npos);
+}
+
+TEST_CASE("restart (program): --stop-at leaves the time series of the full run up to that time, byte for byte") {
+    const fs::path work = fs::path(GRAINFLOW_BINARY_DIR) / "test_coupling_scratch" / "stop_at_program";
+    fs::remove_all(work);
+    fs::create_directories(work);
+    const fs::path packing = fs::path(GRAINFLOW_BINARY_DIR) / "examples" / "program_tests" / "lattice_packing.csv";
+    REQUIRE(fs::exists(packing));
+    // The stop (10 ms) is between two sampling instants (4 ms apart): no extra row may appear.
+    const std::string common = "--packing \"" + packing.string() +
+                               "\" --analyse-every 0.004 --write-every 0.004 --end-time 0.02 --checkpoint-every 0 "
+                               "--threads 1 --progress-every 0";
+    const fs::path full = work / "full", part = work / "part";
+    Run a = water_bed(common + " --out \"" + full.string() + "\"");
+    INFO(a.err);
+    REQUIRE(a.code == 0);
+    Run b = water_bed(common + " --stop-at 0.01 --out \"" + part.string() + "\"");
+    INFO(b.err);
+    REQUIRE(b.code == 0);
+    CHECK_FALSE(fs::exists(part / "summary.json"));  // as if interrupted
+    const std::string whole = file_text(full / "timeseries.csv"), head = file_text(part / "timeseries.csv");
+    // header + rows at 4 and 8 ms (rows are written after each sampled step)
+    CHECK(std::count(head.begin(), head.end(), '\n') == 3);
+    REQUIRE(head.size() < whole.size());
+    CHECK(whole.compare(0, head.size(), head) == 0);
+    // A stop beyond the end, or before the start, is refused before anything runs.
+    Run late = water_bed(common + " --stop-at 0.03 --out \"" + (work / "late").string() + "\"");
+    CHECK(late.code != 0);
+    CHECK_THAT(late.err, Catch::Contains("--stop-at 0.03 s is after --end-time 0.02 s"));
 }

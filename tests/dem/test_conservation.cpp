@@ -3,7 +3,9 @@
 #include "dem_test_util.hpp"
 #include <catch2/catch.hpp>
 #include <grainflow/dem/contact/linear_spring_dashpot.hpp>
+#include <grainflow/analysis/force_balance.hpp>
 #include <grainflow/dem/packing.hpp>
+#include <set>
 #include <limits>
 #include <stdexcept>
 
@@ -156,6 +158,96 @@ TEST_CASE("a settled monodisperse bed has a solid fraction between 0.57 and 0.64
     for (std::size_t i = 0; i < bed.size(); ++i) same = same && again.position[i] == bed.position[i];
     CHECK(same);
     CHECK(report2.bed_height == report.bed_height);
+}
+
+TEST_CASE("random pour: no two inserted spheres overlap, all inside the column, deterministic", "[dem][packing]") {
+    const auto column = geometry::Column::cylinder(0.03, 0.2);
+    auto pour = [&] {
+        particles::ParticleSet p;
+        Random rng(7);
+        const double top = particles::insert_random_slab(p, column, 400, 2e-3, 2230.0, 1, 0.01, rng, 0.3);
+        return std::pair{p, top};
+    };
+    const auto [p, top] = pour();
+    REQUIRE(p.size() == 400);
+    double closest = INFINITY;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        CHECK(column.contains_xy(p.position[i].x(), p.position[i].y(), 2e-3));
+        CHECK(p.position[i].z() >= 0.01 + 2e-3);
+        CHECK(p.position[i].z() + 2e-3 <= top);
+        for (std::size_t j = 0; j < i; ++j) closest = std::min(closest, (p.position[i] - p.position[j]).norm());
+    }
+    CHECK(closest >= 4e-3);
+    // The slab holds the spheres at the fill fraction asked for: 400 V / (A_centres * (top - 2r - z0)) = 0.3.
+    const double a = pi * 0.013 * 0.013;
+    CHECK(400 * sphere_volume(2e-3) / (a * (top - 0.01 - 4e-3)) == Approx(0.3).epsilon(1e-6));
+    CHECK(pour().first.position == p.position);
+    particles::ParticleSet q;
+    Random rng(1);
+    CHECK_THROWS_WITH(particles::insert_random_slab(q, geometry::Column::cylinder(0.03, 0.05), 400, 2e-3, 2230.0, 1, 0.0, rng),
+                      Catch::Contains("use a taller column or less mass"));
+}
+
+TEST_CASE("poured binary bed: large below small, ids 0..n-1 in insertion order, denser than the lattice start",
+          "[dem][packing]") {
+    const auto column = geometry::Column::cylinder(0.03, 0.15);
+    dem::LayeredBedSpec spec;
+    spec.small = {3e-3, 0.02};
+    spec.large = {4e-3, 0.02};
+    spec.threads = 1;
+    spec.time_step = 2e-5;
+    auto [bed, report] = dem::layered_binary_bed(column, spec);
+    const std::size_t nl = particles::particle_count_for_mass(0.02, 4e-3, 2230.0),
+                      ns = particles::particle_count_for_mass(0.02, 3e-3, 2230.0);
+    REQUIRE(bed.size() == nl + ns);
+    std::set<std::uint64_t> ids(bed.id.begin(), bed.id.end());
+    CHECK(ids.size() == bed.size());
+    CHECK(*ids.rbegin() == bed.size() - 1);
+    // Layered: every large centre below the mean small centre, and the large ones' mean well below.
+    double zl = 0, zs = 0;
+    for (std::size_t i = 0; i < bed.size(); ++i) (bed.species[i] == 1 ? zl : zs) += bed.position[i].z();
+    zl /= nl;
+    zs /= ns;
+    INFO("mean height large " << zl << " small " << zs << ", bed " << report.bed_height << " solid fraction "
+                              << report.solid_fraction);
+    CHECK(zs - zl > 0.25 * report.bed_height);
+    dem::LayeredBedSpec lattice = spec;
+    lattice.insertion = dem::BedInsertion::lattice;
+    auto [bed2, report2] = dem::layered_binary_bed(column, lattice);
+    INFO("lattice start: solid fraction " << report2.solid_fraction);
+    // A column only 8-10 diameters wide packs loosely along its wall (0.546 here, 0.586 for the
+    // paper's 0.14 m bed); random close packing, 0.64, is the bound.
+    CHECK(report.solid_fraction > 0.52);
+    CHECK(report.solid_fraction < 0.64);
+    CHECK(report.solid_fraction > report2.solid_fraction);  // 0.546 against 0.528
+}
+
+TEST_CASE("force balance of a bed at rest: floor and side walls carry the weight (residual < 0.5 %)", "[dem][analysis]") {
+    const auto column = geometry::Column::cylinder(0.03, 0.1);
+    dem::LayeredBedSpec spec;
+    spec.small = {3e-3, 0.03};
+    spec.large = {4e-3, 0.0};
+    spec.threads = 1;
+    spec.time_step = 2e-5;
+    auto [bed, report] = dem::layered_binary_bed(column, spec);
+    dem::DemSolver<> dem(bed, glass_species(0.6), column, settings(2e-5, Vec3(0.0, 0.0, -9.81)));
+    analysis::VerticalForceBalance balance({.area = column.cross_section_area(), .fluid_density = 0.0, .gravity_z = -9.81});
+    for (int k = 0; k < 20; ++k) {
+        dem.run(50);
+        double side = 0.0;
+        for (std::size_t w = 2; w < column.walls().size(); ++w) side += dem.wall_force_z(w);
+        balance.sample(dem.time(), dem.particles(), dem.wall_force_z(0), dem.wall_force_z(1), side);
+    }
+    const auto m = balance.means();
+    const double weight = bed.total_mass() * 9.81 / column.cross_section_area();
+    INFO("weight " << m.weight_net << " Pa: floor " << m.floor << ", side " << m.side << ", lid " << m.lid
+                   << ", momentum rate " << m.momentum_rate << ", residual " << m.residual);
+    CHECK(m.weight_net == Approx(weight).epsilon(1e-12));
+    CHECK(m.fluid_net == 0.0);
+    CHECK(m.lid == 0.0);
+    CHECK(m.floor > 0.5 * weight);               // the floor carries most of it...
+    CHECK(m.floor + m.side == Approx(weight).epsilon(0.005));  // ...and the side walls' friction the rest
+    CHECK(std::abs(m.residual) < 0.005 * weight);
 }
 
 TEST_CASE("a time step above the Rayleigh limit is refused with the limit in the message", "[dem][input]") {

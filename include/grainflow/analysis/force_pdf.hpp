@@ -163,6 +163,8 @@ public:
                                     name);
     }
 
+    const Params& params() const { return p_; }
+
 private:
     void grow(std::uint32_t species) {
         // Keep what was counted: rebuild with more species rows, the old ones moved over.

@@ -128,6 +128,8 @@ public:
     /// After visit_state restored the state: checks the bin count against the Params.
     void after_restore() { moments_.after_restore(p_.bins); }
 
+    const Params& params() const { return p_; }
+
 private:
     Params p_;
     detail::BinnedMoments moments_;
@@ -199,6 +201,8 @@ public:
     }
     /// After visit_state restored the state: checks the bin count against the Params.
     void after_restore() { moments_.after_restore(p_.bins); }
+
+    const Params& params() const { return p_; }
 
 private:
     Params p_;

@@ -23,6 +23,10 @@ struct HealthLimits {
     double courant_stop = 1.0;      ///< fluid Courant number of the last (sub-)step: stop above
     double mass_balance_warning = 1e-6;  ///< |inflow - outflow - storage| / flow: warn above
     double mass_balance_stop = 1e-3;     ///< ... stop above
+    /// A packed layer held against the lid (a gas bed lifted as a plug at start-up): warn when the
+    /// top cell layer's solids fraction stays above this for longer than `lid_hold_time` [s].
+    double lid_solids_warning = 0.3;
+    double lid_hold_time = 0.1;
 
     void validate() const {
         require_in_range("overlap warning level", overlap_warning, 0.0, 1.0, true);
@@ -30,6 +34,8 @@ struct HealthLimits {
         require_positive("Courant stop level", courant_stop);
         require_in_range("mass balance warning level", mass_balance_warning, 0.0, 1.0, true);
         require_in_range("mass balance stop level", mass_balance_stop, mass_balance_warning, 1.0);
+        require_in_range("lid solids-fraction warning level", lid_solids_warning, 0.0, 1.0, true);
+        require_in_range("lid hold time", lid_hold_time, 0.0, 1e6);
     }
 };
 
@@ -40,12 +46,13 @@ struct HealthReport {
     double max_courant = 0.0;
     double dt_over_rayleigh = 0.0;
     double mass_imbalance = 0.0;  ///< relative to the through-flow (or u_max times the open cross-section)
+    double top_layer_solids_fraction = 0.0;  ///< 1 - af, open-volume mean over the top cell layer
     std::size_t warnings = 0;     ///< warnings so far in the run
 };
 
 /// Checks the coupled model's state: non-finite values (which particle or cell, which field),
 /// particles outside the column (ids), the largest overlap, the fluid Courant number,
-/// dt_DEM / dt_Rayleigh and the fluid's mass balance. A failed check throws run_error whose
+/// dt_DEM / dt_Rayleigh, the fluid's mass balance and a layer held against the lid. A failed check throws run_error whose
 /// message names the culprit and what to change; warnings go to stderr, once per kind.
 class RunHealth {
 public:
@@ -102,10 +109,45 @@ public:
         if (report_.mass_imbalance > limits_.mass_balance_warning)
             warn(warned_mass_, "the fluid's mass balance is off by {:.3g} of the inflow at t = {:.6g} s",
                  report_.mass_imbalance, report_.time);
+        check_lid(model.fluid().grid(), model.fluid().fields(), p);
         return report_;
     }
 
 private:
+    /// The top cell layer's solids fraction; the warning names when the layer formed and the
+    /// particle mass in it.
+    template <class Fields>
+    void check_lid(const fluid::Grid& grid, const Fields& f, const particles::ParticleSet& p) {
+        const int k = grid.nz() - 1;
+        double solid = 0.0, open = 0.0;
+        for (int j = 0; j < grid.ny(); ++j)
+            for (int i = 0; i < grid.nx(); ++i) {
+                const auto c = grid.index(i, j, k);
+                const double v = grid.open_volume(c);
+                solid += (1.0 - f.void_fraction[static_cast<std::size_t>(c)]) * v;
+                open += v;
+            }
+        report_.top_layer_solids_fraction = open > 0.0 ? solid / open : 0.0;
+        if (report_.top_layer_solids_fraction <= limits_.lid_solids_warning) {
+            lid_since_ = -1.0;
+            return;
+        }
+        if (lid_since_ < 0.0) lid_since_ = report_.time;
+        if (warned_lid_ || report_.time - lid_since_ <= limits_.lid_hold_time) return;
+        const double z_layer = grid.origin().z() + k * grid.dz();
+        double held = 0.0, total = 0.0;
+        for (std::size_t i = 0; i < p.size(); ++i) {
+            total += p.mass[i];
+            if (p.position[i].z() >= z_layer) held += p.mass[i];
+        }
+        warn(warned_lid_,
+             "a packed layer is held against the lid: the top cell layer's solids fraction has been above {} since "
+             "t = {:.4g} s (now {:.3f} at t = {:.4g} s), holding {:.4g} kg ({:.1f} % of the particles' mass); the bed "
+             "was lifted as a plug: a longer inlet ramp (--ramp-time) lets it bubble instead",
+             limits_.lid_solids_warning, lid_since_, report_.top_layer_solids_fraction, report_.time, held,
+             total > 0.0 ? 100.0 * held / total : 0.0);
+    }
+
     template <class Dem>
     void check_particles(const particles::ParticleSet& p, const Dem& dem) const {
         const std::size_t n = p.size();
@@ -201,7 +243,8 @@ private:
 
     HealthLimits limits_;
     HealthReport report_;
-    bool warned_overlap_ = false, warned_mass_ = false;
+    bool warned_overlap_ = false, warned_mass_ = false, warned_lid_ = false;
+    double lid_since_ = -1.0;  ///< time the top layer went above the warning level; < 0: it is not
 };
 
 }  // namespace grainflow::coupling

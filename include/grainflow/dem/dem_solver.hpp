@@ -148,6 +148,14 @@ public:
     const DemSettings& settings() const { return settings_; }
     double time() const { return time_; }
     std::uint64_t step_count() const { return steps_; }
+    /// Vertical contact force [N] that wall w (column().walls() order: floor, lid, then the side
+    /// walls) exerted on the particles at the last force evaluation; summed in thread order.
+    double wall_force_z(std::size_t w) const {
+        double f = 0.0;
+        for (std::size_t t = 0; t < wall_batches_.size() && t < static_cast<std::size_t>(threads_); ++t)
+            f += wall_batches_[t]->force_z[w];
+        return f;
+    }
     double time_step() const { return settings_.time_step; }
     double rayleigh_time_step() const { return rayleigh_; }
     int threads() const { return threads_; }
@@ -752,6 +760,7 @@ private:
         double fx[capacity], fy[capacity], fz[capacity];
         double tx[capacity], ty[capacity], tz[capacity];
         std::size_t size = 0;
+        std::array<double, 32> force_z{};  ///< vertical force of each wall on this thread's particles
     };
 
     /// Adds particle i's touching wall contacts to the batch (evaluating the batch first when it
@@ -844,11 +853,13 @@ private:
 
     /// Adds a wall batch's forces to its particles (all in the thread's own range) and stores the
     /// histories.
-    void accumulate_wall_batch(const WallBatch& b) {
+    void accumulate_wall_batch(WallBatch& b) {
         ParticleLoad* load = load_.data();
         History* hist = wall_history_.data();
+        const std::size_t nwalls = walls_.size();
         for (std::size_t c = 0; c < b.size; ++c) {
             ParticleLoad& l = load[b.i[c]];
+            b.force_z[b.slot[c] % nwalls] += b.fz[c];
             l.force += Double4{b.fx[c], b.fy[c], b.fz[c], 0.0};
             l.torque += Double4{b.tx[c], b.ty[c], b.tz[c], 0.0};
             b.take(c, hist[b.slot[c]]);
@@ -885,6 +896,7 @@ private:
                 for (std::size_t i = begin; i < end; ++i) set_base_force(i, g);
             ContactBatch& b = *batches_[t];
             WallBatch& wb = *wall_batches_[t];
+            wb.force_z.fill(0.0);
             // Array pointers held in locals: the batch's stores could otherwise alias them, and
             // the compiler would reload them (and the history just written) for every pair.
             const double* pos = p_.position.data()->data();
