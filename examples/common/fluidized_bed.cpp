@@ -347,6 +347,7 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     };
 
     analysis::PressureDrop pressure({.t_start = average_from});
+    analysis::PressureDrop pressure_to_outlet({.t_start = average_from});  // inlet to outlet: the freeboard's share too
     analysis::BedHeight bed_height({.threshold = as.bed_threshold});
     std::vector<double> profile, z, row;
     coupling::RunHealth health(health_limits_for(spec));
@@ -357,6 +358,7 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
             state::visit_nested(w, "model", model);
             state::visit_nested(w, "analysis", an);
             state::visit_nested(w, "pressure_drop", pressure);
+            state::visit_nested(w, "pressure_drop_to_outlet", pressure_to_outlet);
             state::visit_nested(w, "bed_height", bed_height);
             state::visit_nested(w, "program", ps);
             w("program/name", std::string(spec.program));  // which program may continue it
@@ -367,6 +369,7 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
             state::visit_nested(r, "model", model);
             state::visit_nested(r, "analysis", an);
             state::visit_nested(r, "pressure_drop", pressure);
+            state::visit_nested(r, "pressure_drop_to_outlet", pressure_to_outlet);
             state::visit_nested(r, "bed_height", bed_height);
         });
         model.after_restore();
@@ -454,6 +457,7 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
         const auto tb = clock::now();
         const double height = bed_height_of(p, spec.column, as.bed_threshold, profile, z);
         const double dp = pressure.sample(t, model.fluid(), 0.0, height);
+        pressure_to_outlet.sample(t, model.fluid(), 0.0, spec.column.height());
         bed_wall += std::chrono::duration<double>(clock::now() - tb).count();
         if (s % sample_stride == 0 || s == steps) {
             bed_height.sample(t, z, profile);
@@ -528,6 +532,7 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     set_or_undefined(summary, "pressure_drop_mean_pa", pressure.mean());
     set_or_undefined(summary, "pressure_drop_std_pa", pressure.std_dev());
     set_or_undefined(summary, "pressure_drop_relative_fluctuation", pressure.relative_fluctuation());
+    set_or_undefined(summary, "pressure_drop_to_outlet_mean_pa", pressure_to_outlet.mean());
     set_or_undefined(summary, "bed_height_mean_m", h_mean);
     set_or_undefined(summary, "bed_height_std_m", h_std);
     summary.set("bed_weight_pa", weight);
@@ -607,6 +612,7 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
         const auto fb = an.force_balance->means();
         set_or_undefined(summary, "force_balance_weight_net_pa", fb.weight_net);
         set_or_undefined(summary, "force_balance_fluid_net_pa", fb.fluid_net);
+        set_or_undefined(summary, "force_balance_drag_pa", fb.drag);
         set_or_undefined(summary, "force_balance_floor_pa", fb.floor);
         set_or_undefined(summary, "force_balance_lid_pa", fb.lid);
         set_or_undefined(summary, "force_balance_side_wall_pa", fb.side);

@@ -24,8 +24,12 @@ namespace grainflow::analysis {
 ///     F_net  = (F_fluid,z - B) / A         (what the fluid holds up beyond buoyancy)
 ///     W_net  = F_net + (F_floor + F_lid + F_side) / A - (dP_z/dt) / A + residual
 ///
-/// The pressure drop inlet-to-surface measures F_net only if no particle sits above the surface
-/// and the fluid loses nothing to the walls; this table shows how far each medium is from that.
+/// F_net splits into the drag D_z (sum of the particles' drag forces) and the rest, the force of
+/// the dynamic pressure gradient on the particle volumes. The pressure drop inlet-to-surface
+/// measures F_net only if the fluid feels the drag the particles feel (discretely, the exchange
+/// on the grid and the drag at the particles need not sum alike), no particle sits above the
+/// surface and the fluid loses nothing to the walls; this table shows how far each medium is
+/// from that.
 /// Means over t_start <= t <= t_end; the momentum rate is the change of the total vertical
 /// momentum between the window's first and last sample over their time apart.
 class VerticalForceBalance {
@@ -45,13 +49,14 @@ public:
         double weight = 0.0;      ///< |g| sum m_i [N]
         double buoyancy = 0.0;    ///< rho_f |g| sum V_i [N]
         double fluid = 0.0;       ///< F_fluid,z [N]
+        double drag = 0.0;        ///< D_z, the drag part of F_fluid,z [N]
         double floor = 0.0, lid = 0.0, side = 0.0;  ///< wall contact forces, z [N]
         double momentum = 0.0;    ///< sum m_i v_z,i [kg m/s]
     };
 
     /// Window means, each per unit cross-section [Pa]; NaN without samples.
     struct Means {
-        double weight_net = NAN, fluid_net = NAN, floor = NAN, lid = NAN, side = NAN, momentum_rate = NAN;
+        double weight_net = NAN, fluid_net = NAN, drag = NAN, floor = NAN, lid = NAN, side = NAN, momentum_rate = NAN;
         double residual = NAN;  ///< fluid_net + floor + lid + side - momentum_rate - weight_net
         std::size_t samples = 0;
     };
@@ -75,6 +80,7 @@ public:
             s.weight += g * p.mass[i];
             volume += sphere_volume(p.radius[i]);
             s.fluid += p.fluid_force[i].z();
+            s.drag += p.drag_force[i].z();
             s.momentum += p.mass[i] * p.velocity[i].z();
         }
         s.buoyancy = p_.fluid_density * g * volume;
@@ -86,7 +92,7 @@ public:
 
     Means means() const {
         Means m;
-        double w = 0, f = 0, fl = 0, li = 0, si = 0;
+        double w = 0, f = 0, d = 0, fl = 0, li = 0, si = 0;
         const Sample* first = nullptr;
         const Sample* last = nullptr;
         for (const auto& s : samples_) {
@@ -95,6 +101,7 @@ public:
             last = &s;
             w += s.weight - s.buoyancy;
             f += s.fluid - s.buoyancy;
+            d += s.drag;
             fl += s.floor;
             li += s.lid;
             si += s.side;
@@ -104,6 +111,7 @@ public:
         const double k = 1.0 / (static_cast<double>(m.samples) * p_.area);
         m.weight_net = w * k;
         m.fluid_net = f * k;
+        m.drag = d * k;
         m.floor = fl * k;
         m.lid = li * k;
         m.side = si * k;
@@ -118,10 +126,10 @@ public:
 
     /// The whole series, per unit cross-section [Pa] (momentum rate is not per sample).
     void write_csv(const std::filesystem::path& path) const {
-        detail::CsvFile f(path, "time_s,weight_net_pa,fluid_net_pa,floor_pa,lid_pa,side_wall_pa,momentum_per_area_kg_m_s");
+        detail::CsvFile f(path, "time_s,weight_net_pa,fluid_net_pa,drag_pa,floor_pa,lid_pa,side_wall_pa,momentum_per_area_kg_m_s");
         const double k = 1.0 / p_.area;
         for (const auto& s : samples_)
-            f << s.time << ',' << (s.weight - s.buoyancy) * k << ',' << (s.fluid - s.buoyancy) * k << ',' << s.floor * k
+            f << s.time << ',' << (s.weight - s.buoyancy) * k << ',' << (s.fluid - s.buoyancy) * k << ',' << s.drag * k << ',' << s.floor * k
               << ',' << s.lid * k << ',' << s.side * k << ',' << s.momentum * k << '\n';
         f.close();
     }
@@ -129,21 +137,24 @@ public:
     /// Restart state (core/state.hpp): the samples, one column per field.
     template <class V>
     void visit_state(V&& v) {
-        std::vector<double> cols[8];
+        constexpr int n_cols = 9;
+        static constexpr const char* names[n_cols] = {"time", "weight", "buoyancy", "fluid", "drag",
+                                                      "floor", "lid",    "side",     "momentum"};
+        std::vector<double> cols[n_cols];
         for (const auto& s : samples_) {
-            const double x[8] = {s.time, s.weight, s.buoyancy, s.fluid, s.floor, s.lid, s.side, s.momentum};
-            for (int c = 0; c < 8; ++c) cols[c].push_back(x[c]);
+            const double x[n_cols] = {s.time, s.weight, s.buoyancy, s.fluid, s.drag, s.floor, s.lid, s.side, s.momentum};
+            for (int c = 0; c < n_cols; ++c) cols[c].push_back(x[c]);
         }
-        static constexpr const char* names[8] = {"time", "weight", "buoyancy", "fluid", "floor", "lid", "side", "momentum"};
-        for (int c = 0; c < 8; ++c) v(names[c], cols[c]);
+        for (int c = 0; c < n_cols; ++c) v(names[c], cols[c]);
         const std::size_t n = cols[0].size();
-        for (int c = 1; c < 8; ++c)
+        for (int c = 1; c < n_cols; ++c)
             if (cols[c].size() != n)
                 grainflow::detail::fail("force balance: the checkpoint's columns differ in length ({} against {})",
                                         cols[c].size(), n);
         samples_.assign(n, Sample{});
         for (std::size_t i = 0; i < n; ++i)
-            samples_[i] = {cols[0][i], cols[1][i], cols[2][i], cols[3][i], cols[4][i], cols[5][i], cols[6][i], cols[7][i]};
+            samples_[i] = {cols[0][i], cols[1][i], cols[2][i], cols[3][i], cols[4][i],
+                           cols[5][i], cols[6][i], cols[7][i], cols[8][i]};
     }
 
 private:
