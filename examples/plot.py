@@ -3,6 +3,12 @@
 
     examples/plot.py DIR            # DIR holds summary.json (a run) or sweep.csv (a sweep)
     examples/plot.py DIR --no-runs  # a sweep: only the sweep figures, not each run's
+    examples/plot.py results/paper  # the study: water/ and air/ side by side, figures and table
+
+For the study (a directory with water/ and air/, each holding <medium>_<x>/ run folders), the
+figures compare the media on shared axes as the study does, and paper_table.md sets grainflow's
+numbers beside the study's. Runs still going (no summary.json yet) are drawn from their
+timeseries.csv as far as they got; the table says what is missing.
 
 Needs Python 3 with numpy and matplotlib (Debian: python3-numpy python3-matplotlib). Everything
 is read from the analysers' CSV files and summary.json; the HDF5 snapshots (particles.h5,
@@ -323,13 +329,297 @@ def plot_sweep(d):
     save(fig, os.path.join(d, "sweep_bed.png"))
 
 
+# ---- the study: water and air side by side ------------------------------------------------
+
+# The study's numbers (physics.md section 7; the paper's tables and text).
+STUDY = {
+    "water": {"dp_mean_pa": 651.0, "dp_std_pa": 7.0, "dp_rel": 0.011, "bed_weight_pa": 703.0, "dp_umf_pa": 675.0,
+              "lacey": (0.86, 0.91)},
+    "air": {"dp_mean_pa": 1168.0, "dp_std_pa": 372.0, "dp_rel": 0.3188, "bed_weight_pa": 1273.0, "dp_umf_pa": 1213.0,
+            "lacey": (0.93, 0.96)},
+    "umf_num_over_wy": 1.7,
+    "settled_height_m": 0.093,
+    "holdup": 0.626,
+}
+MEDIA = ("water", "air")
+
+
+def run_dirs(d, medium):
+    """{Us/Umf: folder} of the runs of one medium that have at least a time series."""
+    out = {}
+    base = os.path.join(d, medium)
+    if not os.path.isdir(base):
+        return out
+    for sub in os.listdir(base):
+        m = re.fullmatch(medium + r"_([0-9p]+)", sub)
+        if m and os.path.exists(os.path.join(base, sub, "timeseries.csv")):
+            out[float(m.group(1).replace("p", "."))] = os.path.join(base, sub)
+    return dict(sorted(out.items()))
+
+
+def summary_of(run):
+    path = os.path.join(run, "summary.json")
+    if not os.path.exists(path):
+        return None
+    with open(path) as f:
+        return json.load(f)
+
+
+def window(t, t0, t1=np.inf):
+    return (t >= t0 - 1e-9) & (t <= t1 + 1e-9)
+
+
+def plot_paper(d):
+    runs = {m: run_dirs(d, m) for m in MEDIA}
+    three = {m: runs[m].get(3.0) for m in MEDIA}
+    series = {m: read_csv(os.path.join(three[m], "timeseries.csv")) for m in MEDIA if three[m]}
+    sums = {m: summary_of(three[m]) for m in MEDIA if three[m]}
+    colour = {"water": "C0", "air": "C3"}
+
+    # Bed height and pressure drop at 3 Umf over time (the study's transient figures).
+    if series:
+        fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), sharex="col")
+        for col, m in enumerate(MEDIA):
+            a1, a2 = axes[0][col], axes[1][col]
+            if m not in series:
+                a1.set_title(f"({'ab'[col]}) {m}: no run yet")
+                continue
+            c = series[m]
+            a1.plot(c["time"], c["bed_height"] * 1e3, color=colour[m], lw=0.8)
+            a1.set_ylabel("bed height H (mm)")
+            a1.set_title(f"({'ab'[col]}) {m}, Us/Umf = 3")
+            a2.plot(c["time"], c["pressure_drop"], color=colour[m], lw=0.6, label="grainflow")
+            a2.axhline(STUDY[m]["dp_mean_pa"], color="k", ls="--", lw=1, label="study, mean over 8-20 s")
+            a2.axhspan(STUDY[m]["dp_mean_pa"] - STUDY[m]["dp_std_pa"], STUDY[m]["dp_mean_pa"] + STUDY[m]["dp_std_pa"],
+                       color="0.85", zorder=0)
+            late = c["pressure_drop"][c["time"] > 0.5]
+            if len(late):
+                a2.set_ylim(0, 1.6 * max(STUDY[m]["bed_weight_pa"], np.percentile(late, 99)))
+            a2.set_xlabel("time t (s)")
+            a2.set_ylabel("pressure drop dP (Pa)")
+            a2.legend(fontsize=7, loc="lower right")
+        save(fig, os.path.join(d, "paper_bed_height_pressure_drop_time.png"))
+
+    # Lacey index over time at 3 Umf, three cell sizes, both media on one axis per cell size.
+    cells = ["5mm", "7p5mm", "10mm"]
+    if series:
+        fig, axes = plt.subplots(1, 3, figsize=(12, 3.8), sharey=True)
+        for ax, cell in zip(axes, cells):
+            for m in series:
+                k = "lacey_index_" + cell
+                if k in series[m]:
+                    v = np.where(series[m][k] < -0.99, np.nan, series[m][k])
+                    ax.plot(series[m]["time"], v, color=colour[m], lw=0.8, label=m)
+            lo, hi = STUDY["water"]["lacey"]
+            ax.axhspan(lo, hi, color=colour["water"], alpha=0.12, label="study steady range, water")
+            lo, hi = STUDY["air"]["lacey"]
+            ax.axhspan(lo, hi, color=colour["air"], alpha=0.12, label="study steady range, air")
+            ax.set_title("cell " + cell.replace("p", ".").replace("mm", " mm"))
+            ax.set_xlabel("time t (s)")
+        comp = next((s_.get("lacey_composition") for s_ in sums.values() if s_), "number")
+        axes[0].set_ylabel(f"Lacey index M (by {comp}) (-)")
+        axes[0].legend(fontsize=7, loc="lower right")
+        save(fig, os.path.join(d, "paper_lacey_time.png"))
+
+    # The sweeps: dP / weight, bed height, Lacey and u'_fz / Umf against Us/Umf.
+    points = {m: [(x, summary_of(r)) for x, r in runs[m].items()] for m in MEDIA}
+    points = {m: [(x, s_) for x, s_ in v if s_] for m, v in points.items()}
+    if any(points.values()):
+        fig, axes = plt.subplots(2, 2, figsize=(10, 7))
+        for m in MEDIA:
+            if not points[m]:
+                continue
+            x = np.array([p_[0] for p_ in points[m]])
+            g = lambda k: np.array([p_[1].get(k, np.nan) for p_ in points[m]])  # noqa: E731
+            axes[0][0].errorbar(x, g("pressure_drop_mean_pa") / g("bed_weight_pa"),
+                                yerr=g("pressure_drop_std_pa") / g("bed_weight_pa"), fmt="o-", color=colour[m],
+                                capsize=3, label=m)
+            axes[0][1].plot(x, g("bed_height_mean_m") * 1e3, "o-", color=colour[m], label=m)
+            axes[1][0].plot(x, g("lacey_mean_7p5mm"), "o-", color=colour[m], label=m + " (7.5 mm cells)")
+            axes[1][1].plot(x, g("fluid_velocity_fluctuation_over_umf"), "o-", color=colour[m], label=m)
+        axes[0][0].axhline(1, color="k", ls="--", lw=1)
+        axes[0][0].set_ylabel("dP / bed weight (-)")
+        axes[0][1].set_ylabel("mean bed height (mm)")
+        axes[1][0].set_ylabel("time-averaged Lacey index (by number) (-)")
+        axes[1][1].set_ylabel(r"$u'_{f,z}/U_{mf}$ (-)")
+        for ax in axes.flat:
+            ax.set_xlabel("Us/Umf (-)")
+            ax.legend(fontsize=7)
+        save(fig, os.path.join(d, "paper_sweep.png"))
+
+    # Profiles at 3 Umf: radial mean axial particle velocity and axial RMS fluctuation.
+    prof = {m: three[m] for m in MEDIA if three[m] and os.path.exists(os.path.join(three[m], "axial_profile.csv"))}
+    if prof:
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.2))
+        for m, r in prof.items():
+            rad = read_csv(os.path.join(r, "radial_profile.csv"))
+            ax_ = read_csv(os.path.join(r, "axial_profile.csv"))
+            s_ = summary_of(r) or {}
+            a1.plot(rad["r_centre_m"] * 1e3, rad["mean_axial_velocity_m_s"] * 1e3, "o-", color=colour[m],
+                    label="{}, t >= {:g} s".format(m, s_.get("radial_profile_from_s", float("nan"))))
+            a2.plot(ax_["rms_axial_velocity_fluctuation_m_s"] * 1e3, ax_["z_centre_m"] * 1e3, "o-", color=colour[m],
+                    label="{}, t >= {:g} s".format(m, s_.get("axial_profile_from_s", float("nan"))))
+        a1.axhline(0, color="0.6", lw=0.5)
+        a1.set_xlabel("radius r (mm)")
+        a1.set_ylabel("time-averaged axial particle velocity (mm/s)")
+        a2.set_xlabel("RMS axial particle velocity fluctuation (mm/s)")
+        a2.set_ylabel("height z (mm)")
+        for ax in (a1, a2):
+            ax.legend(fontsize=7)
+        fig.suptitle("Us/Umf = 3", fontsize=10)
+        save(fig, os.path.join(d, "paper_profiles.png"))
+
+    # MSD per species at 3 Umf, both media.
+    msd = {m: three[m] for m in MEDIA if three[m] and os.path.exists(os.path.join(three[m], "msd.csv"))}
+    if msd:
+        fig, ax = plt.subplots(figsize=(7, 4))
+        for m, r in msd.items():
+            c = read_csv(os.path.join(r, "msd.csv"))
+            names = species_names(summary_of(r) or {})
+            for k, ls in (("msd_species_0_m2", "-"), ("msd_species_1_m2", "--")):
+                if k in c:
+                    ax.semilogy(c["time_s"], c[k] * 1e6, ls, color=colour[m],
+                                label="{}, {}".format(m, names.get(k.split("_")[2], k)))
+        ax.set_xlabel("time t (s)")
+        ax.set_ylabel("mean square displacement (mm$^2$)")
+        ax.set_title("Us/Umf = 3")
+        ax.legend(fontsize=7)
+        save(fig, os.path.join(d, "paper_msd.png"))
+
+    # PDFs at the study's instants: coordination number, contact force, drag force.
+    pdf_runs = {m: three[m] for m in MEDIA if three[m]}
+    if pdf_runs:
+        fig, axes = plt.subplots(2, 3, figsize=(13, 7))
+        for row, m in enumerate(MEDIA):
+            r = pdf_runs.get(m)
+            if not r:
+                continue
+            if os.path.exists(os.path.join(r, "coordination_number.csv")):
+                c = read_csv(os.path.join(r, "coordination_number.csv"))
+                times = np.unique(c["time_s"])
+                for t in (0, 2, 2.2, 16.8):
+                    near = times[np.argmin(np.abs(times - t))] if len(times) else None
+                    if near is None or abs(near - t) > 0.006:
+                        continue
+                    sel = (np.abs(c["time_s"] - near) < 1e-9) & (c["species"] == "all")
+                    axes[row][0].plot(c["coordination_number"][sel], c["pdf"][sel], ".-", label=f"t = {t:g} s")
+            for col, stem in ((1, "contact_force_pdf"), (2, "drag_force_pdf")):
+                for f in sorted(os.listdir(r)):
+                    mt = re.fullmatch(stem + r"_t([0-9p]+)s\.csv", f)
+                    if not mt:
+                        continue
+                    c = read_csv(os.path.join(r, f))
+                    if not len(c.get("species", [])):
+                        continue
+                    sel = c["species"] == "all"
+                    axes[row][col].plot(c["force_centre_n"][sel] * 1e3, c["pdf_per_n"][sel] * 1e-3, ".-",
+                                        label="t = {} s".format(mt.group(1).replace("p", ".")))
+                if col == 1:
+                    axes[row][col].set_yscale("log")
+            axes[row][0].set_ylabel(f"{m}: PDF")
+            axes[row][0].set_xlabel("coordination number (-)")
+            axes[row][1].set_xlabel("total contact force (mN)")
+            axes[row][2].set_xlabel("drag force (mN)")
+            for ax in axes[row]:
+                if ax.get_legend_handles_labels()[0]:
+                    ax.legend(fontsize=7)
+        save(fig, os.path.join(d, "paper_pdfs.png"))
+
+    # Where the weight goes: the force balance per unit area beside dP, per medium.
+    fb = {m: s_ for m, s_ in sums.items() if s_ and "force_balance_fluid_net_pa" in s_}
+    if fb:
+        fig, ax = plt.subplots(figsize=(8, 4))
+        keys = [("force_balance_weight_net_pa", "net weight"), ("force_balance_drag_pa", "drag"),
+                ("force_balance_fluid_net_pa", "fluid force net of buoyancy"), ("force_balance_floor_pa", "floor"),
+                ("force_balance_side_wall_pa", "side wall"), ("force_balance_lid_pa", "lid"),
+                ("pressure_drop_mean_pa", "dP inlet to surface")]
+        w = 0.38
+        for k_, m in enumerate(fb):
+            vals = [fb[m].get(k, np.nan) / fb[m]["force_balance_weight_net_pa"] for k, _ in keys]
+            ax.bar(np.arange(len(keys)) + (k_ - 0.5) * w, vals, w, color=colour[m], label=m)
+        ax.set_xticks(np.arange(len(keys)))
+        ax.set_xticklabels([n for _, n in keys], rotation=25, ha="right", fontsize=8)
+        ax.set_ylabel("per unit area / net bed weight (-)")
+        ax.axhline(1, color="k", lw=0.6, ls="--")
+        ax.set_title("where the weight goes, Us/Umf = 3, averaging window")
+        ax.legend(fontsize=8)
+        save(fig, os.path.join(d, "paper_force_balance.png"))
+
+    write_paper_table(d, runs, sums)
+
+
+def write_paper_table(d, runs, sums):
+    """paper_table.md: every number of the study beside grainflow's (or why it is missing)."""
+    def f(v, fmt="{:.3g}"):
+        return fmt.format(v) if isinstance(v, (int, float)) and v == v and v != -1 else "—"
+
+    lines = ["# The study's numbers against grainflow's", "",
+             "Generated by `examples/plot.py " + d + "` from the run folders; a dash is a run not yet finished.", "",
+             "| quantity | study water | grainflow water | study air | grainflow air |", "|---|---|---|---|---|"]
+    sw, sa = sums.get("water") or {}, sums.get("air") or {}
+    row = lambda name, a, b, c, e: lines.append(f"| {name} | {a} | {b} | {c} | {e} |")  # noqa: E731
+    row("bed weight per area (Pa)", f(STUDY["water"]["bed_weight_pa"]), f(sw.get("bed_weight_pa")),
+        f(STUDY["air"]["bed_weight_pa"]), f(sa.get("bed_weight_pa")))
+    row("dP mean at 3 Umf, 8-20 s (Pa)", f(STUDY["water"]["dp_mean_pa"]), f(sw.get("pressure_drop_mean_pa")),
+        f(STUDY["air"]["dp_mean_pa"]), f(sa.get("pressure_drop_mean_pa")))
+    row("dP std at 3 Umf (Pa)", f(STUDY["water"]["dp_std_pa"]), f(sw.get("pressure_drop_std_pa")),
+        f(STUDY["air"]["dp_std_pa"]), f(sa.get("pressure_drop_std_pa")))
+    row("dP relative fluctuation at 3 Umf (%)", f(100 * STUDY["water"]["dp_rel"]),
+        f(100 * sw["pressure_drop_relative_fluctuation"]) if "pressure_drop_relative_fluctuation" in sw else "—",
+        f(100 * STUDY["air"]["dp_rel"]),
+        f(100 * sa["pressure_drop_relative_fluctuation"]) if "pressure_drop_relative_fluctuation" in sa else "—")
+    row("mean bed height at 3 Umf (m)", "fig.", f(sw.get("bed_height_mean_m")), "fig.", f(sa.get("bed_height_mean_m")))
+    for cell in ("5mm", "7p5mm", "10mm"):
+        row(f"Lacey at 3 Umf, 15-20 s, {cell.replace('p', '.')} cells (by number)",
+            "0.86-0.91", f(sw.get("lacey_mean_" + cell)), "0.93-0.96", f(sa.get("lacey_mean_" + cell)))
+        row(f"  valid cells / mean occupancy, {cell.replace('p', '.')}", "table",
+            f(sw.get("lacey_valid_cells_" + cell), "{:.0f}") + " / " + f(sw.get("lacey_mean_occupancy_" + cell)),
+            "table", f(sa.get("lacey_valid_cells_" + cell), "{:.0f}") + " / " + f(sa.get("lacey_mean_occupancy_" + cell)))
+    row("u'_fz / Umf at 3 Umf", "fig.", f(sw.get("fluid_velocity_fluctuation_over_umf")), "fig.",
+        f(sa.get("fluid_velocity_fluctuation_over_umf")))
+    row("final MSD small / large (mm^2)", "fig.",
+        f(1e6 * sw["msd_small_final"]) + " / " + f(1e6 * sw["msd_large_final"]) if "msd_small_final" in sw else "—",
+        "fig.", f(1e6 * sa["msd_small_final"]) + " / " + f(1e6 * sa["msd_large_final"]) if "msd_small_final" in sa else "—")
+    sweep = {}
+    for m in MEDIA:
+        p_ = os.path.join(d, m, "sweep_summary.json")
+        if os.path.exists(p_):
+            with open(p_) as fh:
+                sweep[m] = json.load(fh)
+    row("Umf numerical / Umf Wen-Yu (tangent, six points)", f(STUDY["umf_num_over_wy"]),
+        f(sweep.get("water", {}).get("umf_numerical_over_wen_yu")), f(STUDY["umf_num_over_wy"]),
+        f(sweep.get("air", {}).get("umf_numerical_over_wen_yu")))
+    lines += ["", "Runs found (Us/Umf: finished or how far it got):", ""]
+    for m in MEDIA:
+        parts = []
+        for x, r in runs[m].items():
+            s_ = summary_of(r)
+            if s_:
+                parts.append(f"{x:g}: done")
+            else:
+                c = read_csv(os.path.join(r, "timeseries.csv"))
+                parts.append("{:g}: {:.2f} s so far".format(x, c["time"][-1] if len(c.get("time", [])) else 0.0))
+        lines.append(f"- {m}: " + (", ".join(parts) if parts else "none"))
+    path = os.path.join(d, "paper_table.md")
+    with open(path, "w") as fh:
+        fh.write("\n".join(lines) + "\n")
+    written.append(path)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("dir", help="a run directory (summary.json) or a sweep directory (sweep.csv)")
     ap.add_argument("--no-runs", action="store_true", help="sweep: skip the figures of each run")
     a = ap.parse_args()
     d = a.dir
-    if os.path.exists(os.path.join(d, "sweep.csv")):
+    if any(os.path.isdir(os.path.join(d, m)) for m in MEDIA) and not os.path.exists(os.path.join(d, "sweep.csv")):
+        plot_paper(d)
+        if not a.no_runs:
+            for m in MEDIA:
+                for r in run_dirs(d, m).values():
+                    if summary_of(r):
+                        plot_run(r)
+    elif os.path.exists(os.path.join(d, "sweep.csv")):
         plot_sweep(d)
         if not a.no_runs:
             for sub in sorted(os.listdir(d)):
@@ -338,8 +628,8 @@ def main():
     elif os.path.exists(os.path.join(d, "summary.json")):
         plot_run(d)
     else:
-        sys.exit(f"error: {d} holds neither summary.json (a run) nor sweep.csv (a sweep); give the --out directory of "
-                 "water_bed, air_bed or sweep")
+        sys.exit(f"error: {d} holds neither summary.json (a run), sweep.csv (a sweep) nor water/ or air/ (the study); "
+                 "give the --out directory of water_bed, air_bed or sweep, or results/paper")
     for w in written:
         print(w)
     if not written:

@@ -1,0 +1,80 @@
+#!/bin/bash
+# Starts, continues and collects the study's runs (runs.txt), JOBS at a time (default 2, one
+# thread each), checkpoints and snapshots in $RUNS/<medium>/<name>/ outside the repository.
+#
+#   RUNS=/work/runs/paper results/paper/run.sh            # from the repository root, after building
+#   RUNS=/work/runs/paper results/paper/run.sh --collect  # copy the finished runs' small files here
+#
+# A run with a summary.json is finished; one with a checkpoint.h5 continues from it (--restart,
+# bit for bit as a straight run); any other starts from its command. A session that ends kills the
+# runs; the next one calls this again. --collect copies, per finished or partial run, command.txt
+# (the command without --out), the commit and thread count, summary.json, timeseries.csv and the
+# analysers' CSVs into results/paper/<medium>/<name>/, then writes sweep.csv and
+# sweep_summary.json per medium with `sweep --collect` once all six points of a medium are there.
+set -u
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../.." && pwd)
+bin=${BIN:-$root/build/examples}
+runs=${RUNS:?set RUNS to a folder outside the repository, e.g. RUNS=/work/runs/paper}
+jobs=${JOBS:-2}
+
+lines() { grep -v '^#' "$here/runs.txt" | grep -v '^$'; }
+
+run_one() {  # name program args...
+    local name=$1 program=$2
+    shift 2
+    local dir=$runs/$name end
+    mkdir -p "$dir"
+    end=$(printf '%s\n' "$@" | awk 'prev == "--end-time" { print } { prev = $0 }')
+    if [ -f "$dir/summary.json" ]; then
+        echo "$name: finished"
+        return 0
+    fi
+    echo "$program $*" > "$dir/command.txt"
+    if [ -f "$dir/checkpoint.h5" ]; then
+        echo "$name: continuing from its checkpoint to $end s"
+        "$bin/$program" --restart "$dir/checkpoint.h5" --end-time "$end" --threads 1 >> "$dir/log.txt" 2>&1
+    else
+        echo "$name: starting"
+        (cd "$root" && git rev-parse HEAD) > "$dir/commit.txt"
+        "$bin/$program" "$@" --out "$dir" > "$dir/log.txt" 2>&1
+    fi
+    echo "$name: exit code $?"
+}
+
+collect() {
+    local name program rest dir dest
+    while read -r name program rest; do
+        dir=$runs/$name
+        dest=$here/$name
+        [ -f "$dir/timeseries.csv" ] || continue
+        mkdir -p "$dest"
+        echo "$program $rest" > "$dest/command.txt"
+        cp "$dir/commit.txt" "$dest/" 2>/dev/null
+        echo 1 > "$dest/threads.txt"
+        for f in summary.json timeseries.csv bed_height.csv force_balance.csv msd.csv lacey_5mm.csv lacey_7p5mm.csv \
+                 lacey_10mm.csv coordination_number.csv radial_profile.csv axial_profile.csv trajectories.csv \
+                 fluid_velocity_fluctuation.csv mid_plane.csv contact_force_pdf*.csv drag_force_pdf*.csv; do
+            for g in "$dir"/$f; do [ -f "$g" ] && cp "$g" "$dest/"; done
+        done
+        # Every coupling step: decimated to every 10th row (the header kept).
+        [ -f "$dir/pressure_drop.csv" ] && awk 'NR == 1 || NR % 10 == 2' "$dir/pressure_drop.csv" > "$dest/pressure_drop.csv"
+        echo "collected $name"
+    done < <(lines)
+    for medium in water air; do
+        local all=1
+        for x in 0p5 1 1p5 2 2p5 3; do [ -f "$here/$medium/${medium}_$x/summary.json" ] || all=0; done
+        [ "$all" = 1 ] && "$bin/sweep" --collect --medium "$medium" --out "$here/$medium"
+    done
+}
+
+if [ "${1:-}" = "--collect" ]; then
+    collect
+    exit 0
+fi
+while read -r name program rest; do
+    # shellcheck disable=SC2086
+    run_one "$name" "$program" $rest &
+    while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n; done
+done < <(lines)
+wait
