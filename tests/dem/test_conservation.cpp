@@ -188,14 +188,22 @@ TEST_CASE("random pour: no two inserted spheres overlap, all inside the column, 
                       Catch::Contains("use a taller column or less mass"));
 }
 
+namespace {
+/// A small bed of 3 mm over 4 mm glass beads (masses in kg), one thread, a 2e-5 s step.
+dem::LayeredBedSpec small_bed_spec(double mass_small, double mass_large) {
+    dem::LayeredBedSpec spec;
+    spec.small = {3e-3, mass_small};
+    spec.large = {4e-3, mass_large};
+    spec.threads = 1;
+    spec.time_step = 2e-5;
+    return spec;
+}
+}  // namespace
+
 TEST_CASE("poured binary bed: large below small, ids 0..n-1 in insertion order, denser than the lattice start",
           "[dem][packing]") {
     const auto column = geometry::Column::cylinder(0.03, 0.15);
-    dem::LayeredBedSpec spec;
-    spec.small = {3e-3, 0.02};
-    spec.large = {4e-3, 0.02};
-    spec.threads = 1;
-    spec.time_step = 2e-5;
+    const dem::LayeredBedSpec spec = small_bed_spec(0.02, 0.02);
     auto [bed, report] = dem::layered_binary_bed(column, spec);
     const std::size_t nl = particles::particle_count_for_mass(0.02, 4e-3, 2230.0),
                       ns = particles::particle_count_for_mass(0.02, 3e-3, 2230.0);
@@ -224,12 +232,7 @@ TEST_CASE("poured binary bed: large below small, ids 0..n-1 in insertion order, 
 
 TEST_CASE("force balance of a bed at rest: floor and side walls carry the weight (residual < 0.5 %)", "[dem][analysis]") {
     const auto column = geometry::Column::cylinder(0.03, 0.1);
-    dem::LayeredBedSpec spec;
-    spec.small = {3e-3, 0.03};
-    spec.large = {4e-3, 0.0};
-    spec.threads = 1;
-    spec.time_step = 2e-5;
-    auto [bed, report] = dem::layered_binary_bed(column, spec);
+    auto [bed, report] = dem::layered_binary_bed(column, small_bed_spec(0.03, 0.0));
     dem::DemSolver<> dem(bed, glass_species(0.6), column, settings(2e-5, Vec3(0.0, 0.0, -9.81)));
     analysis::VerticalForceBalance balance({.area = column.cross_section_area(), .fluid_density = 0.0, .gravity_z = -9.81});
     for (int k = 0; k < 20; ++k) {
