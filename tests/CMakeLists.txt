@@ -29,5 +29,6 @@ endforeach()
 add_test(NAME "package: downstream find_package consumer"
   COMMAND ${CMAKE_COMMAND} -DGRAINFLOW_BINARY_DIR=${PROJECT_BINARY_DIR}
           -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+          -DGUIDE_MD=${PROJECT_SOURCE_DIR}/docs/guide.md
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_work
           -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
