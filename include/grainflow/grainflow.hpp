@@ -17,11 +17,9 @@
 #include <grainflow/dem/neighbor_list.hpp>
 #include <grainflow/dem/dem_solver.hpp>
 #include <grainflow/dem/packing.hpp>
-#include <grainflow/app/options.hpp>
 #include <grainflow/io/atomic_file.hpp>
 #include <grainflow/io/csv_series.hpp>
 #include <grainflow/io/packing_csv.hpp>
-#include <grainflow/io/summary_json.hpp>
 // Media, drag closures, correlations, analysers
 #include <grainflow/media.hpp>
 #include <grainflow/concepts/drag_closure.hpp>
@@ -41,6 +39,7 @@
 #include <grainflow/analysis/umf_tangent.hpp>
 #include <grainflow/analysis/pressure_drop.hpp>
 #include <grainflow/analysis/force_pdf.hpp>
+#include <grainflow/analysis/force_balance.hpp>
 #include <grainflow/concepts/linear_solver.hpp>
 #include <grainflow/concepts/fluid_solver.hpp>
 #include <grainflow/fluid/grid.hpp>
