@@ -23,6 +23,7 @@ find_package(Eigen3 3.4 REQUIRED CONFIG)
 find_package(fmt REQUIRED CONFIG)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(nlohmann_json 3.10 REQUIRED CONFIG)
 
 # The library: headers only.
 add_library(grainflow INTERFACE)
@@ -42,7 +43,14 @@ add_library(grainflow::io ALIAS grainflow_io)
 set_target_properties(grainflow_io PROPERTIES EXPORT_NAME io)
 target_link_libraries(grainflow_io INTERFACE grainflow hdf5::hdf5)
 
-install(TARGETS grainflow grainflow_io EXPORT grainflowTargets)
+# Program support (<grainflow/app.hpp>: CLI options, summary.json through nlohmann-json): not the
+# library, a target of its own for programs built on it.
+add_library(grainflow_app INTERFACE)
+add_library(grainflow::app ALIAS grainflow_app)
+set_target_properties(grainflow_app PROPERTIES EXPORT_NAME app)
+target_link_libraries(grainflow_app INTERFACE grainflow nlohmann_json::nlohmann_json)
+
+install(TARGETS grainflow grainflow_io grainflow_app EXPORT grainflowTargets)
 install(DIRECTORY include/grainflow DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT grainflowTargets NAMESPACE grainflow:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/grainflow)
 configure_package_config_file(cmake/grainflowConfig.cmake.in

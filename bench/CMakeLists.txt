@@ -3,7 +3,7 @@ file(GLOB _programs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 foreach(src IN LISTS _programs)
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE grainflow::io grainflow_dev_flags)
+  target_link_libraries(${name} PRIVATE grainflow::io grainflow::app grainflow_dev_flags)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/examples)
 endforeach()
 # bench_cfd_dem builds its model as the bed programs do; both benchmarks read the programs' checkpoints.

@@ -1,6 +1,6 @@
 # The shared implementation of the fluidized-bed programs, compiled once.
 add_library(grainflow_bed_program STATIC common/fluidized_bed.cpp)
-target_link_libraries(grainflow_bed_program PUBLIC grainflow::io grainflow_dev_flags)
+target_link_libraries(grainflow_bed_program PUBLIC grainflow::io grainflow::app grainflow_dev_flags)
 target_include_directories(grainflow_bed_program PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
 # Every examples/*.cpp is a program of the same name.
@@ -8,7 +8,7 @@ file(GLOB _programs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 foreach(src IN LISTS _programs)
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE grainflow::io grainflow_dev_flags)
+  target_link_libraries(${name} PRIVATE grainflow::io grainflow::app grainflow_dev_flags)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endforeach()
 foreach(name water_bed air_bed)

@@ -17,7 +17,7 @@ foreach(area IN LISTS _areas)
     file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
     if(_sources)
       add_executable(test_${area} ${_sources})
-      target_link_libraries(test_${area} PRIVATE grainflow_catch_main grainflow::io grainflow_dev_flags)
+      target_link_libraries(test_${area} PRIVATE grainflow_catch_main grainflow::io grainflow::app grainflow_dev_flags)
       target_compile_definitions(test_${area} PRIVATE GRAINFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
         GRAINFLOW_BINARY_DIR="${PROJECT_BINARY_DIR}")
       catch_discover_tests(test_${area} TEST_PREFIX "${area}: " PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")

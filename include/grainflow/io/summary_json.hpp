@@ -1,7 +1,9 @@
 #pragma once
 // Flat JSON objects: {"key": value, ...} with double, integer, string and bool values, the
-// format of every program's summary.json. Written atomically; doubles with shortest round-trip
-// precision (read back bit-for-bit); NaN and infinity are refused (JSON has no such numbers).
+// format of every program's summary.json, read and written through nlohmann-json (Debian's
+// nlohmann-json3-dev; target grainflow::app). Written atomically; doubles with shortest
+// round-trip precision (read back bit-for-bit); NaN and infinity are refused (JSON has no such
+// numbers).
 //
 //   io::SummaryJson s;
 //   s.set("particles", std::uint64_t{45102});
@@ -13,11 +15,14 @@
 //   double h = r.number("bed_height_m");   std::int64_t n = r.integer("particles");
 #include <grainflow/core/error.hpp>
 #include <grainflow/io/atomic_file.hpp>
+#include <nlohmann/json.hpp>
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <concepts>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -28,37 +33,6 @@ namespace grainflow::io {
 
 /// A value of a flat JSON object.
 using JsonValue = std::variant<bool, std::int64_t, std::uint64_t, double, std::string>;
-
-namespace detail {
-inline void append_json_string(std::string& out, std::string_view s) {
-    out += '"';
-    for (unsigned char c : s) {
-        switch (c) {
-            case '"': out += "\\\""; break;
-            case '\\': out += "\\\\"; break;
-            case '\n': out += "\\n"; break;
-            case '\r': out += "\\r"; break;
-            case '\t': out += "\\t"; break;
-            case '\b': out += "\\b"; break;
-            case '\f': out += "\\f"; break;
-            default:
-                if (c < 0x20) out += fmt::format("\\u{:04x}", c);
-                else out += static_cast<char>(c);
-        }
-    }
-    out += '"';
-}
-
-/// Shortest text that reads back to the same double, always with a '.' or an exponent so a
-/// reader keeps it a floating-point number.
-inline std::string format_double(double v) {
-    char buf[64];
-    auto [p, ec] = std::to_chars(buf, buf + sizeof buf, v);
-    std::string t = ec == std::errc() ? std::string(buf, p) : fmt::format("{}", v);
-    if (t.find_first_of(".eE") == std::string::npos) t += ".0";
-    return t;
-}
-}  // namespace detail
 
 /// Writer of a flat JSON object. Keys keep their first insertion order; setting a key again
 /// replaces its value.
@@ -89,23 +63,9 @@ public:
 
     /// The object as text, one key per line.
     std::string str() const {
-        std::string out = "{";
-        for (std::size_t i = 0; i < entries_.size(); ++i) {
-            out += i ? ",\n  " : "\n  ";
-            detail::append_json_string(out, entries_[i].first);
-            out += ": ";
-            std::visit(
-                [&](const auto& v) {
-                    using T = std::decay_t<decltype(v)>;
-                    if constexpr (std::is_same_v<T, bool>) out += v ? "true" : "false";
-                    else if constexpr (std::is_same_v<T, double>) out += detail::format_double(v);
-                    else if constexpr (std::is_same_v<T, std::string>) detail::append_json_string(out, v);
-                    else out += fmt::format("{}", v);
-                },
-                entries_[i].second);
-        }
-        out += entries_.empty() ? "}\n" : "\n}\n";
-        return out;
+        nlohmann::ordered_json j = nlohmann::ordered_json::object();
+        for (const auto& [k, v] : entries_) std::visit([&, key = &k](const auto& x) { j[*key] = x; }, v);
+        return j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
     }
 
     /// Writes the object to `path` atomically (temporary + rename).
@@ -135,29 +95,47 @@ public:
     static FlatJson parse(std::string_view text, std::string source = "JSON text") {
         FlatJson j;
         j.source_ = std::move(source);
-        Parser p{text, j.source_};
-        p.skip_ws();
-        p.expect('{');
-        p.skip_ws();
-        if (p.peek() == '}') {
-            ++p.pos;
-        } else {
-            while (true) {
-                p.skip_ws();
-                std::string key = p.string();
-                if (j.find(key)) p.fail(fmt::format("key \"{}\" appears twice", key));
-                p.skip_ws();
-                p.expect(':');
-                p.skip_ws();
-                j.entries_.emplace_back(std::move(key), p.value());
-                p.skip_ws();
-                const char c = p.next();
-                if (c == '}') break;
-                if (c != ',') p.fail(fmt::format("expected ',' or '}}' after a value, found '{}'", c), -1);
+        // ordered_json keeps the file's key order; the callback sees a repeated key, which the
+        // parser itself would silently overwrite.
+        using Json = nlohmann::ordered_json;
+        std::vector<std::string> seen;
+        std::string repeated;
+        auto watch = [&](int depth, Json::parse_event_t event, Json& parsed) {
+            if (event == Json::parse_event_t::key && depth == 1) {
+                auto k = parsed.get<std::string>();
+                if (repeated.empty() && std::find(seen.begin(), seen.end(), k) != seen.end()) repeated = k;
+                seen.push_back(std::move(k));
             }
+            return true;
+        };
+        Json doc;
+        try {
+            doc = Json::parse(text, watch);
+        } catch (const Json::parse_error& e) {
+            grainflow::detail::fail("{}: {} (a flat JSON object of numbers, strings and booleans is expected)",
+                                    j.source_, e.what());
         }
-        p.skip_ws();
-        if (p.pos != text.size()) p.fail("unexpected text after the closing '}'");
+        if (!doc.is_object())
+            grainflow::detail::fail("{}: the text is not a JSON object {{...}} (a flat JSON object of numbers, strings "
+                                    "and booleans is expected)",
+                                    j.source_);
+        if (!repeated.empty()) grainflow::detail::fail("{}: the key \"{}\" appears twice", j.source_, repeated);
+        for (const auto& [key, v] : doc.items()) {
+            JsonValue value;
+            if (v.is_boolean()) value = v.get<bool>();
+            else if (v.is_number_unsigned()) value = fits_signed(v.get<std::uint64_t>())
+                                                         ? JsonValue(static_cast<std::int64_t>(v.get<std::uint64_t>()))
+                                                         : JsonValue(v.get<std::uint64_t>());
+            else if (v.is_number_integer()) value = v.get<std::int64_t>();
+            else if (v.is_number_float()) value = v.get<double>();
+            else if (v.is_string()) value = v.get<std::string>();
+            else
+                grainflow::detail::fail("{}: the value of \"{}\" is {}: {} are not read (a flat JSON object of numbers, "
+                                        "strings and booleans is expected)",
+                                        j.source_, key, v.type_name(),
+                                        v.is_null() ? "null values" : "nested objects and arrays");
+            j.entries_.emplace_back(key, std::move(value));
+        }
         return j;
     }
     static FlatJson read(const std::filesystem::path& path) { return parse(read_file(path), path.string()); }
@@ -207,135 +185,9 @@ private:
         return nullptr;
     }
 
-    struct Parser {
-        std::string_view t;
-        const std::string& source;
-        std::size_t pos = 0;
-
-        [[noreturn]] void fail(const std::string& what, int shift = 0) const {
-            const std::size_t at = std::min(t.size(), static_cast<std::size_t>(std::max<long>(0, long(pos) + shift)));
-            std::size_t line = 1, col = 1;
-            for (std::size_t i = 0; i < at; ++i) {
-                if (t[i] == '\n') {
-                    ++line;
-                    col = 1;
-                } else {
-                    ++col;
-                }
-            }
-            grainflow::detail::fail("{}: line {}, column {}: {} (a flat JSON object of numbers, strings and "
-                                    "booleans is expected)",
-                                    source, line, col, what);
-        }
-        char peek() const { return pos < t.size() ? t[pos] : '\0'; }
-        char next() {
-            if (pos >= t.size()) fail("unexpected end of the text");
-            return t[pos++];
-        }
-        void skip_ws() {
-            while (pos < t.size() && (t[pos] == ' ' || t[pos] == '\n' || t[pos] == '\r' || t[pos] == '\t')) ++pos;
-        }
-        void expect(char c) {
-            if (peek() != c) fail(fmt::format("expected '{}'", c));
-            ++pos;
-        }
-        static void append_utf8(std::string& out, std::uint32_t cp) {
-            if (cp < 0x80) {
-                out += static_cast<char>(cp);
-            } else if (cp < 0x800) {
-                out += static_cast<char>(0xC0 | (cp >> 6));
-                out += static_cast<char>(0x80 | (cp & 0x3F));
-            } else if (cp < 0x10000) {
-                out += static_cast<char>(0xE0 | (cp >> 12));
-                out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
-                out += static_cast<char>(0x80 | (cp & 0x3F));
-            } else {
-                out += static_cast<char>(0xF0 | (cp >> 18));
-                out += static_cast<char>(0x80 | ((cp >> 12) & 0x3F));
-                out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
-                out += static_cast<char>(0x80 | (cp & 0x3F));
-            }
-        }
-        std::uint32_t hex4() {
-            std::uint32_t v = 0;
-            for (int k = 0; k < 4; ++k) {
-                const char c = next();
-                v <<= 4;
-                if (c >= '0' && c <= '9') v |= std::uint32_t(c - '0');
-                else if (c >= 'a' && c <= 'f') v |= std::uint32_t(c - 'a' + 10);
-                else if (c >= 'A' && c <= 'F') v |= std::uint32_t(c - 'A' + 10);
-                else fail("bad \\u escape", -1);
-            }
-            return v;
-        }
-        std::string string() {
-            if (peek() != '"') fail("expected a string in double quotes");
-            ++pos;
-            std::string out;
-            while (true) {
-                const char c = next();
-                if (c == '"') return out;
-                if (static_cast<unsigned char>(c) < 0x20) fail("control character inside a string", -1);
-                if (c != '\\') {
-                    out += c;
-                    continue;
-                }
-                const char e = next();
-                switch (e) {
-                    case '"': out += '"'; break;
-                    case '\\': out += '\\'; break;
-                    case '/': out += '/'; break;
-                    case 'b': out += '\b'; break;
-                    case 'f': out += '\f'; break;
-                    case 'n': out += '\n'; break;
-                    case 'r': out += '\r'; break;
-                    case 't': out += '\t'; break;
-                    case 'u': {
-                        std::uint32_t cp = hex4();
-                        if (cp >= 0xD800 && cp < 0xDC00 && peek() == '\\') {
-                            pos += 2;
-                            const std::uint32_t lo = hex4();
-                            cp = 0x10000 + ((cp - 0xD800) << 10) + (lo - 0xDC00);
-                        }
-                        append_utf8(out, cp);
-                        break;
-                    }
-                    default: fail(fmt::format("unknown escape '\\{}'", e), -1);
-                }
-            }
-        }
-        JsonValue value() {
-            const char c = peek();
-            if (c == '"') return string();
-            if (t.substr(pos, 4) == "true") {
-                pos += 4;
-                return true;
-            }
-            if (t.substr(pos, 5) == "false") {
-                pos += 5;
-                return false;
-            }
-            if (c == '{' || c == '[') fail("nested objects and arrays are not supported in a flat JSON file");
-            if (t.substr(pos, 4) == "null") fail("null values are not supported");
-            const std::size_t start = pos;
-            while (pos < t.size() && std::string_view("+-0123456789.eE").find(t[pos]) != std::string_view::npos)
-                ++pos;
-            const std::string_view num = t.substr(start, pos - start);
-            if (num.empty()) fail("expected a value (number, string, true or false)");
-            const char* b = num.data();
-            const char* e = num.data() + num.size();
-            if (num.find_first_of(".eE") == std::string_view::npos) {
-                std::int64_t i = 0;
-                if (auto [p, ec] = std::from_chars(b, e, i); ec == std::errc() && p == e) return i;
-                std::uint64_t u = 0;
-                if (auto [p, ec] = std::from_chars(b, e, u); ec == std::errc() && p == e) return u;
-            }
-            double d = 0.0;
-            if (auto [p, ec] = std::from_chars(b, e, d); ec == std::errc() && p == e) return d;
-            pos = start;
-            fail(fmt::format("'{}' is not a number", num));
-        }
-    };
+    static bool fits_signed(std::uint64_t u) {
+        return u <= static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
+    }
 
     std::string source_;
     std::vector<std::pair<std::string, JsonValue>> entries_;
