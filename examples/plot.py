@@ -117,7 +117,7 @@ def plot_run(d):
             c = read_csv(p(f))
             ax.plot(c["time_s"], c["lacey_index"], label="cell {:g} mm".format(c["cell_size_m"][0] * 1e3))
         ax.set_xlabel("time t (s)")
-        ax.set_ylabel("Lacey mixing index M (-)")
+        ax.set_ylabel("Lacey mixing index M, by {} (-)".format(s.get("lacey_composition", "volume")))
         ax.axhline(0, color="0.6", lw=0.5)
         ax.axhline(1, color="0.6", lw=0.5, ls="--")
         ax.set_title(title)
@@ -252,6 +252,16 @@ def ergun_dp(us, mu, rho, af, d, height):
     return height * (150.0 * s * s * mu * us / (af ** 3 * d * d) + 1.75 * s * rho * us * np.abs(us) / (af ** 3 * d))
 
 
+def sweep_lacey_composition(d):
+    """The Lacey form of a sweep's runs (their summaries say; before it was an option: volume)."""
+    for sub in sorted(os.listdir(d)):
+        path = os.path.join(d, sub, "summary.json")
+        if os.path.exists(path):
+            with open(path) as f:
+                return json.load(f).get("lacey_composition", "volume")
+    return "volume"
+
+
 def plot_sweep(d):
     c = read_csv(os.path.join(d, "sweep.csv"))
     with open(os.path.join(d, "sweep_summary.json")) as f:
@@ -293,7 +303,7 @@ def plot_sweep(d):
         for k in keys:
             ax.plot(c["us_over_umf"], c[k], "o-", label="cell {} mm".format(k[len("lacey_mean_"):-2].replace("p", ".")))
         ax.set_xlabel("Us/Umf (-)")
-        ax.set_ylabel("time-averaged Lacey index M (-)")
+        ax.set_ylabel("time-averaged Lacey index M, by {} (-)".format(sweep_lacey_composition(d)))
         ax.set_title(f"{medium}: mixing vs superficial velocity")
         ax.legend(fontsize=8)
         save(fig, os.path.join(d, "sweep_lacey.png"))
