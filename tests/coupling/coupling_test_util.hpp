@@ -36,6 +36,7 @@ inline const particles::ParticleSet& settled_box_bed() {
         s.time_step = 2e-5;
         s.threads = 1;
         s.kinetic_energy_threshold = 1e-10;
+        s.insertion = dem::BedInsertion::lattice;  // the start validation.md section 5's figures were measured on
         auto [p, report] = dem::layered_binary_bed(geometry::Column::box(0.03, 0.03, 0.12), s);
         (void)report;
         return p;

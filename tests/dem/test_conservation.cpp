@@ -135,6 +135,7 @@ TEST_CASE("a settled monodisperse bed has a solid fraction between 0.57 and 0.64
     spec.small = {3e-3, 0.03};
     spec.large = {3e-3, 0.0};  // one size only
     spec.seed = 5;
+    spec.insertion = dem::BedInsertion::lattice;  // validation.md section 1's 0.603
     spec.threads = 1;
     spec.time_step = 2e-5;
     auto [bed, report] = dem::layered_binary_bed(column, spec);
