@@ -53,10 +53,15 @@ collect() {
         cp "$dir/commit.txt" "$dest/" 2>/dev/null
         echo 1 > "$dest/threads.txt"
         for f in summary.json timeseries.csv bed_height.csv force_balance.csv msd.csv lacey_5mm.csv lacey_7p5mm.csv \
-                 lacey_10mm.csv coordination_number.csv radial_profile.csv axial_profile.csv trajectories.csv \
+                 lacey_10mm.csv radial_profile.csv axial_profile.csv trajectories.csv \
                  fluid_velocity_fluctuation.csv mid_plane.csv contact_force_pdf*.csv drag_force_pdf*.csv; do
             for g in "$dir"/$f; do [ -f "$g" ] && cp "$g" "$dest/"; done
         done
+        # The coordination-number PDFs of every sample: those every 0.1 s and at the study's PDF
+        # instants (0, 2, 2.2, 16.8 s) only, to keep results/ small.
+        [ -f "$dir/coordination_number.csv" ] && awk -F, 'NR == 1 { print; next }
+            { c = $1 * 100; k = int(c + 0.5); if (k % 10 == 0 || k == 220 || k == 1680) print }' \
+            "$dir/coordination_number.csv" > "$dest/coordination_number.csv"
         # Every coupling step: decimated to every 10th row (the header kept).
         [ -f "$dir/pressure_drop.csv" ] && awk 'NR == 1 || NR % 10 == 2' "$dir/pressure_drop.csv" > "$dest/pressure_drop.csv"
         echo "collected $name"
