@@ -65,12 +65,8 @@ int main(int argc, char** argv) {
         // The study's rule: where the cross-section-averaged solids fraction falls through 0.05,
         // here from the particles' exact volume in 1 mm slabs; the holdup is the solids volume
         // over the column volume below it (the study's 0.093 m and 0.626).
-        const double slab = 1e-3;
-        const auto bins = static_cast<std::size_t>(std::ceil(column.height() / slab));
-        std::vector<double> alpha, z(bins);
-        analysis::solids_fraction_profile(bed, column.cross_section_area(), 0.0, bins * slab, bins, alpha);
-        for (std::size_t k = 0; k < bins; ++k) z[k] = (static_cast<double>(k) + 0.5) * slab;
-        const double h_rule = analysis::BedHeight::evaluate(z, alpha, {});
+        std::vector<double> alpha, z;
+        const double h_rule = analysis::bed_height_of_particles(bed, column, 1e-3, 0.05, alpha, z);
         const double holdup = h_rule > 0.0 ? bed.total_volume() / (column.cross_section_area() * h_rule) : 0.0;
 
         std::filesystem::create_directories(out);

@@ -74,12 +74,7 @@ struct RunSpec : BedModelSpec {
 /// diameter), threshold solids fraction --bed-threshold (default 0.05; analysis/bed_height.hpp explains the rule).
 double bed_height_of(const particles::ParticleSet& p, const geometry::Column& column, double threshold,
                      std::vector<double>& profile, std::vector<double>& z) {
-    const double dz = 0.5 * 2.0 * p.min_radius();
-    const auto bins = static_cast<std::size_t>(std::ceil(column.height() / dz));
-    analysis::solids_fraction_profile(p, column.cross_section_area(), 0.0, column.height(), bins, profile);
-    z.resize(bins);
-    for (std::size_t k = 0; k < bins; ++k) z[k] = (k + 0.5) * column.height() / static_cast<double>(bins);
-    return analysis::BedHeight::evaluate(z, profile, {.threshold = threshold});
+    return analysis::bed_height_of_particles(p, column, p.min_radius(), threshold, profile, z);
 }
 
 /// Text of a cell size for file and key names: 0.0075 -> "7p5mm".

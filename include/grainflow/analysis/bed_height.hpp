@@ -3,6 +3,7 @@
 #include <grainflow/analysis/csv.hpp>
 #include <grainflow/concepts/analyser.hpp>
 #include <grainflow/core/error.hpp>
+#include <grainflow/geometry/column.hpp>
 #include <grainflow/particles/particle_set.hpp>
 #include <algorithm>
 #include <array>
@@ -157,5 +158,17 @@ private:
 };
 
 static_assert(Analyser<BedHeight>);
+
+/// The bed height of a packing or a run's particles by the study's rule: their exact
+/// solids-fraction profile over the column's height in slabs about `slab` thick (the count
+/// rounded up), then `BedHeight::evaluate` with `threshold`. `profile` and `z` are reused.
+inline double bed_height_of_particles(const particles::ParticleSet& p, const geometry::Column& column, double slab,
+                                      double threshold, std::vector<double>& profile, std::vector<double>& z) {
+    const auto bins = static_cast<std::size_t>(std::ceil(column.height() / slab));
+    solids_fraction_profile(p, column.cross_section_area(), 0.0, column.height(), bins, profile);
+    z.resize(bins);
+    for (std::size_t k = 0; k < bins; ++k) z[k] = (k + 0.5) * column.height() / static_cast<double>(bins);
+    return BedHeight::evaluate(z, profile, {.threshold = threshold});
+}
 
 }  // namespace grainflow::analysis
