@@ -189,6 +189,23 @@ TEST_CASE("random pour: no two inserted spheres overlap, all inside the column, 
                       Catch::Contains("use a taller column or less mass"));
 }
 
+TEST_CASE("a bed that cannot be made is refused: beads wider than the column, a mass below one bead",
+          "[dem][packing][input]") {
+    const auto column = geometry::Column::cylinder(0.05, 0.2);
+    particles::ParticleSet p;
+    Random rng(1);
+    // A 60 mm bead in a 50 mm column (both insertions).
+    CHECK_THROWS_WITH(particles::insert_random_slab(p, column, 1, 0.03, 2230.0, 1, 0.0, rng),
+                      Catch::Contains("diameter 0.06 m do not fit the column") && Catch::Contains("0.05 m across"));
+    CHECK_THROWS_WITH(particles::insert_lattice_layers(p, column, 1, 0.03, 2230.0, 1, 0.0, rng),
+                      Catch::Contains("diameter 0.06 m do not fit the column"));
+    // 50 g of 60 mm glass beads is a fifth of one bead: it would round to none and vanish.
+    CHECK_THROWS_WITH(particles::particle_count_for_mass(0.05, 0.06, 2230.0),
+                      Catch::Contains("species mass 0.05 kg is less than half a particle of diameter 0.06 m"));
+    CHECK(particles::particle_count_for_mass(0.0, 0.06, 2230.0) == 0);  // none asked, none made
+    CHECK(particles::particle_count_for_mass(0.12, 0.008, 2230.0) == 201);  // the validation bed's 8 mm beads
+}
+
 namespace {
 /// A small bed of 3 mm over 4 mm glass beads (masses in kg), one thread, a 2e-5 s step.
 dem::LayeredBedSpec small_bed_spec(double mass_small, double mass_large) {

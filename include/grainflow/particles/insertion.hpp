@@ -14,7 +14,23 @@ inline std::size_t particle_count_for_mass(double mass, double diameter, double 
     require_in_range("species mass", mass, 0.0, 1e6, false, "Give the mass of each species in kg");
     require_positive("particle diameter", diameter, "Give diameters in metres, e.g. 3e-3");
     require_positive("particle density", density);
-    return static_cast<std::size_t>(std::llround(mass / (density * pi / 6.0 * diameter * diameter * diameter)));
+    const double one = density * pi / 6.0 * diameter * diameter * diameter;
+    const auto n = static_cast<std::size_t>(std::llround(mass / one));
+    // A species asked for but rounded to no particle would vanish from the run unannounced.
+    if (mass > 0.0 && n == 0)
+        grainflow::detail::fail("species mass {} kg is less than half a particle of diameter {} m ({:.4g} kg each): "
+                                "give at least {:.4g} kg, or 0 for no such particles",
+                                mass, diameter, one, 0.5 * one);
+    return n;
+}
+
+/// Stops with a clear error when spheres of radius r cannot fit the column's cross-section.
+inline void require_fits_column(const geometry::Column& column, double radius) {
+    const double width = std::min(column.width_x(), column.width_y());
+    if (!(2.0 * radius < width))
+        grainflow::detail::fail("particles of diameter {} m do not fit the column ({}, {} m across): give a smaller "
+                                "diameter or a wider column",
+                                2.0 * radius, column.describe(), width);
 }
 
 /// Inserts `count` spheres of one size without overlap on a jittered cubic lattice filling the
@@ -26,6 +42,7 @@ inline double insert_lattice_layers(ParticleSet& p, const geometry::Column& colu
                                     double radius, double density, std::uint32_t species, double z_start,
                                     Random& rng, double spacing_factor = 1.1) {
     if (count == 0) return z_start;
+    require_fits_column(column, radius);
     const double a = 2.0 * radius * spacing_factor;  // lattice spacing
     const double jitter = 0.45 * (a - 2.0 * radius);
     const double margin = radius + jitter + 1e-9;
@@ -74,6 +91,7 @@ inline double insert_random_slab(ParticleSet& p, const geometry::Column& column,
                                  double density, std::uint32_t species, double z_floor, Random& rng,
                                  double fill_fraction = 0.25) {
     if (count == 0) return z_floor;
+    require_fits_column(column, radius);
     require_in_range("pour fill fraction", fill_fraction, 0.0, 0.35, true,
                      "Give the solids fraction of the insertion slab, e.g. 0.25; random sequential addition "
                      "jams near 0.38");
