@@ -75,6 +75,49 @@ add_test(NAME "programs: air_bed short run without analysers"
          COMMAND air_bed ${_run_opts} --no-analyse --out ${_ex_work}/air_bed)
 set_tests_properties("programs: air_bed short run without analysers" PROPERTIES TIMEOUT 60)
 
+# water_bed with the large-particle void fraction, every particle spread: runs and says so.
+add_test(NAME "programs: water_bed with --void-fraction spread"
+         COMMAND water_bed ${_run_opts} --no-analyse --void-fraction spread --spread-above 0 --out ${_ex_work}/water_bed_spread)
+set_tests_properties("programs: water_bed with --void-fraction spread" PROPERTIES FIXTURES_SETUP water_bed_spread TIMEOUT 60)
+add_test(NAME "programs: water_bed spread summary names the scheme and the clamp"
+         COMMAND ${CMAKE_COMMAND} -E cat ${_ex_work}/water_bed_spread/summary.json)
+set_tests_properties("programs: water_bed spread summary names the scheme and the clamp" PROPERTIES
+  FIXTURES_REQUIRED water_bed_spread
+  PASS_REGULAR_EXPRESSION "\"void_fraction_scheme\": \"spread\".*\"spread_factor\": 1.8.*\"spread_above_diameter_over_cell\": 0.*\"void_fraction_clipped_volume_share\"")
+add_test(NAME "programs: water_bed refuses --spread-factor without the spread scheme"
+         COMMAND water_bed --packing ${_packing} --spread-factor 2 --dry-run)
+set_tests_properties("programs: water_bed refuses --spread-factor without the spread scheme" PROPERTIES
+  PASS_REGULAR_EXPRESSION "error: --spread-factor 2 applies to --void-fraction spread only")
+
+# void_fraction_report on the small packing: the four schemes' clamp, and its CSV.
+add_test(NAME "programs: void_fraction_report"
+         COMMAND void_fraction_report --packing ${_packing} --cells 12,12,40 --out ${_ex_work}/void_fraction_report)
+set_tests_properties("programs: void_fraction_report" PROPERTIES
+  PASS_REGULAR_EXPRESSION "divided .*centre .*spread \\(d > 1.5 cells, 1.8\\) .*spread \\(every particle, 1.8\\) .*written .*void_fraction_report.csv")
+add_test(NAME "programs: void_fraction_report needs a packing" COMMAND void_fraction_report)
+set_tests_properties("programs: void_fraction_report needs a packing" PROPERTIES
+  PASS_REGULAR_EXPRESSION "error: --packing is required")
+
+# bed_expansion for the 3 + 8 mm validation bed: the references its runs are compared with.
+add_test(NAME "programs: bed_expansion of the validation bed"
+         COMMAND bed_expansion --out ${_ex_work}/bed_expansion)
+set_tests_properties("programs: bed_expansion of the validation bed" PROPERTIES
+  PASS_REGULAR_EXPRESSION "3 mm beads: u_t 0.332[0-9] m/s \\(standard drag curve; Di Felice's 0.275[0-9]\\).*0.170 \\|.*written .*expansion.csv")
+
+# The study's grids (its mesh study) by name, and a --cells that disagrees.
+add_test(NAME "programs: water_bed --grid coarse is the study's coarse grid"
+         COMMAND water_bed --column-diameter 0.14 --column-height 0.45 --grid coarse --dry-run)
+set_tests_properties("programs: water_bed --grid coarse is the study's coarse grid" PROPERTIES
+  PASS_REGULAR_EXPRESSION "grid 31x31x84")
+add_test(NAME "programs: water_bed --grid fine is the study's fine grid"
+         COMMAND water_bed --column-diameter 0.14 --column-height 0.45 --grid fine --dry-run)
+set_tests_properties("programs: water_bed --grid fine is the study's fine grid" PROPERTIES
+  PASS_REGULAR_EXPRESSION "grid 45x47x126")
+add_test(NAME "programs: water_bed refuses --cells that disagree with --grid"
+         COMMAND water_bed --column-diameter 0.14 --column-height 0.45 --grid fine --cells 37,39,105 --dry-run)
+set_tests_properties("programs: water_bed refuses --cells that disagree with --grid" PROPERTIES
+  PASS_REGULAR_EXPRESSION "error: --cells 37,39,105 disagrees with --grid fine \\(45,47,126 cells")
+
 # Bad analyser options: a clear error, exit code 2.
 add_test(NAME "programs: water_bed refuses a Lacey cell of 0"
          COMMAND water_bed --packing ${_packing} --lacey-cells 0.005,0 --dry-run)

@@ -25,6 +25,7 @@
 #include <grainflow/coupling/drag/ergun_wen_yu.hpp>
 #include <grainflow/coupling/void_fraction/centre.hpp>
 #include <grainflow/coupling/void_fraction/divided.hpp>
+#include <grainflow/coupling/void_fraction/spread.hpp>
 #include <grainflow/fluid/field_output.hpp>
 #include <grainflow/io/csv_series.hpp>
 #include <grainflow/io/packing_csv.hpp>
@@ -38,6 +39,7 @@
 #include <memory>
 #include <numeric>
 #include <optional>
+#include <type_traits>
 
 namespace grainflow::programs {
 namespace {
@@ -629,6 +631,18 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     summary.set("health_check_wall_seconds", health_wall);
     summary.set("health_warnings", health.last().warnings);
     summary.set("max_overlap_ratio_last", health.last().overlap.ratio);
+    // The void-fraction clamp (af raised to alpha_min where a cell got more solid than it holds),
+    // over the coupling steps of this process (a continued run counts from its restart).
+    const auto& ms = model.mapping().stats();
+    summary.set("void_fraction_scheme", std::string(Scheme::name));
+    if constexpr (std::is_same_v<Scheme, coupling::void_fraction::Spread>) {
+        summary.set("spread_factor", model.mapping().scheme().spread_factor());
+        summary.set("spread_above_diameter_over_cell", model.mapping().scheme().large_diameter_over_cell());
+    }
+    summary.set("void_fraction_steps_this_process", ms.steps);
+    summary.set("void_fraction_clipped_steps_this_process", ms.steps_with_clipping);
+    summary.set("void_fraction_clipped_cells_per_step", ms.steps > 0 ? static_cast<double>(ms.total_clipped_cells) / ms.steps : 0.0);
+    summary.set("void_fraction_clipped_volume_share", ms.steps > 0 && solid_volume > 0.0 ? ms.total_clipped_volume / ms.steps / solid_volume : 0.0);
     summary.set("simulated_seconds", model.time());
     summary.set("wall_seconds", wall);
     summary.set("simulated_seconds_per_wall_hour", (model.time() - start_time) / wall * 3600.0);  // this process
@@ -659,10 +673,15 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     return 0;
 }
 
-/// The default grid: the paper's medium-grid spacing (0.14/37, 0.14/39, 0.45/105 m).
-std::array<int, 3> default_cells(const geometry::Column& c) {
+/// The study's three grids for its 0.14 m x 0.45 m column (its mesh study): coarse 31 x 31 x 84,
+/// medium 37 x 39 x 105 (the default), fine 45 x 47 x 126 cells; another column gets the same
+/// spacing.
+std::array<int, 3> preset_cells(const geometry::Column& c, const std::string& grid) {
+    const std::array<int, 3> n = grid == "coarse" ? std::array<int, 3>{31, 31, 84}
+                                 : grid == "fine" ? std::array<int, 3>{45, 47, 126}
+                                                  : std::array<int, 3>{37, 39, 105};
     auto count = [](double length, double h) { return std::max(3, static_cast<int>(std::lround(length / h))); };
-    return {count(c.width_x(), 0.14 / 37), count(c.width_y(), 0.14 / 39), count(c.height(), 0.45 / 105)};
+    return {count(c.width_x(), 0.14 / n[0]), count(c.width_y(), 0.14 / n[1]), count(c.height(), 0.45 / n[2])};
 }
 
 }  // namespace
@@ -686,9 +705,21 @@ app::Options make_options(const char* name, const media::Fluid& default_medium) 
     opt.add_double("end-time", 0.5, "simulated time of the fluidization [s]", {.min = 0.0, .min_open = true, .max = 1e4});
     opt.add_double("dt-dem", 5e-6, "DEM time step [s]", {.min = 0.0, .min_open = true, .max = 1e-3});
     opt.add_int("coupling-interval", 40, "DEM steps per CFD step", {.min = 1, .max = 100000});
-    opt.add_int_list("cells", {}, "fluid cells NX,NY,NZ (default: the paper's medium-grid spacing)", {.min = 3, .max = 100000}, 3);
+    opt.add_choice("grid", "medium", {"coarse", "medium", "fine"},
+                   "the study's grid spacing: coarse 31x31x84, medium 37x39x105, fine 45x47x126 cells in its 0.14 m x "
+                   "0.45 m column (the same spacing in another column)");
+    opt.add_int_list("cells", {}, "fluid cells NX,NY,NZ (default: from --grid)", {.min = 3, .max = 100000}, 3);
     opt.add_choice("drag", "difelice", {"difelice", "ergun-wen-yu"}, "drag closure");
-    opt.add_choice("void-fraction", "divided", {"divided", "centre"}, "void-fraction scheme");
+    opt.add_choice("void-fraction", "divided", {"divided", "centre", "spread"},
+                   "void-fraction scheme (spread: particles wider than 1.5 cells spread over the cells around them, "
+                   "for beads larger than the cells)");
+    opt.add_double("spread-above", 1.5,
+                   "with --void-fraction spread: particles wider than this many cells are spread, the others go "
+                   "through Divided (0: spread every particle)",
+                   {.min = 0.0, .max = 100.0});
+    opt.add_double("spread-factor", 1.8,
+                   "with --void-fraction spread: the kernel's half-width over the particle radius (capped at 2.45 cells)",
+                   {.min = 1.0, .max = 10.0});
     opt.add_double("rho-f", default_medium.density, "fluid density [kg/m3]", {.min = 0.0, .min_open = true, .max = 3e4});
     opt.add_double("mu-f", default_medium.viscosity, "fluid dynamic viscosity [Pa s]", {.min = 0.0, .min_open = true, .max = 100.0});
     opt.add_int("threads", 0, "OpenMP threads (0: all cores)", {.min = 0, .max = 1024});
@@ -790,9 +821,15 @@ BedModelSpec model_spec_from(const app::Options& opt, const media::Fluid& defaul
     spec.dt_dem = opt.real("dt-dem");
     spec.coupling_interval = static_cast<int>(opt.integer("coupling-interval"));
     const auto& cells = opt.int_list("cells");
-    spec.cells = cells.empty() ? default_cells(spec.column)
+    const std::array<int, 3> preset = preset_cells(spec.column, opt.text("grid"));
+    spec.cells = cells.empty() ? preset
                                : std::array<int, 3>{static_cast<int>(cells[0]), static_cast<int>(cells[1]),
                                                     static_cast<int>(cells[2])};
+    if (opt.given("grid") && !cells.empty() && spec.cells != preset)
+        grainflow::detail::fail("--cells {},{},{} disagrees with --grid {} ({},{},{} cells for this column): give one "
+                                "of them",
+                                spec.cells[0], spec.cells[1], spec.cells[2], opt.text("grid"), preset[0], preset[1],
+                                preset[2]);
     spec.threads = static_cast<int>(opt.integer("threads"));
     spec.ramp_time = opt.real("ramp-time");
     spec.max_courant = opt.real("max-courant");
@@ -926,7 +963,13 @@ int run_fluidized_bed(int argc, char** argv, const char* name, const media::Flui
                                                 id, max_id);
             }
         }
+        for (const char* o : {"spread-factor", "spread-above"})
+            if (opt.given(o) && opt.text("void-fraction") != "spread")
+                grainflow::detail::fail("--{} {} applies to --void-fraction spread only (this run has --void-fraction "
+                                        "{}): leave it out, or choose the spread scheme",
+                                        o, opt.real(o), opt.text("void-fraction"));
         if (opt.flag("dry-run")) {
+            fmt::print("{}: grid {}x{}x{}\n", name, spec.cells[0], spec.cells[1], spec.cells[2]);
             fmt::print("{}: options checked (Us {:.4g} m/s = {:.3g} Umf, end time {} s, out {}); --dry-run: nothing run\n",
                        name, spec.us, spec.us / spec.umf, spec.end_time, spec.out.string());
             return 0;
@@ -950,14 +993,17 @@ int run_fluidized_bed(int argc, char** argv, const char* name, const media::Flui
             io::write_packing_csv(spec.out / "packing.csv", bed);
             fmt::print("  settled packing written to {} (reuse it with --packing)\n", (spec.out / "packing.csv").string());
         }
-        const std::string& drag = opt.text("drag");
-        const bool divided = opt.text("void-fraction") == "divided";
-        if (drag == "difelice") {
-            return divided ? fluidize(spec, std::move(bed), coupling::drag::DiFelice{}, coupling::void_fraction::Divided{})
-                           : fluidize(spec, std::move(bed), coupling::drag::DiFelice{}, coupling::void_fraction::Centre{});
-        }
-        return divided ? fluidize(spec, std::move(bed), coupling::drag::ErgunWenYu{}, coupling::void_fraction::Divided{})
-                       : fluidize(spec, std::move(bed), coupling::drag::ErgunWenYu{}, coupling::void_fraction::Centre{});
+        // The closure and the scheme are compile-time types: one instantiation per pair.
+        auto with_scheme = [&](auto drag) {
+            const std::string& scheme = opt.text("void-fraction");
+            if (scheme == "divided") return fluidize(spec, std::move(bed), drag, coupling::void_fraction::Divided{});
+            if (scheme == "spread")
+                return fluidize(spec, std::move(bed), drag,
+                                coupling::void_fraction::Spread{opt.real("spread-factor"), opt.real("spread-above")});
+            return fluidize(spec, std::move(bed), drag, coupling::void_fraction::Centre{});
+        };
+        if (opt.text("drag") == "difelice") return with_scheme(coupling::drag::DiFelice{});
+        return with_scheme(coupling::drag::ErgunWenYu{});
     });
 }
 

@@ -54,6 +54,7 @@
 #include <grainflow/coupling/void_fraction/centre.hpp>
 #include <grainflow/coupling/void_fraction/divided.hpp>
 #include <grainflow/coupling/void_fraction/mapping.hpp>
+#include <grainflow/coupling/void_fraction/spread.hpp>
 // Analysers of the fluid fields (they need the grid)
 #include <grainflow/analysis/mid_plane.hpp>
 #include <grainflow/analysis/fluid_fluctuation.hpp>

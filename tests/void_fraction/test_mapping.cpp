@@ -85,7 +85,6 @@ Index check_conservation(const fluid::Grid& g, const particles::ParticleSet& p) 
     }
     CHECK(worst < 1e-15);
     if (g.column().is_cylinder()) CHECK(cut_with_solid > 0);
-    return m.stats().clipped_cells;
     // Every particle's weights sum to 1 over open cells.
     for (std::size_t i = 0; i < p.size(); ++i) {
         double w = 0.0;
@@ -95,6 +94,7 @@ Index check_conservation(const fluid::Grid& g, const particles::ParticleSet& p) 
         }
         CHECK(w == Approx(1.0).epsilon(1e-15));
     }
+    return m.stats().clipped_cells;
 }
 
 }  // namespace
