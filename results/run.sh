@@ -1,24 +1,27 @@
 #!/bin/bash
-# Starts, continues and collects the study's runs (runs.txt), JOBS at a time (default 2, one
-# thread each), checkpoints and snapshots in $RUNS/<medium>/<name>/ outside the repository.
+# Starts, continues and collects the long runs of a runs list (default: the study's,
+# results/paper/runs.txt; another with LIST=), JOBS at a time (default 2, one thread each),
+# checkpoints and snapshots in $RUNS/<name>/ outside the repository.
 #
-#   RUNS=/work/runs/paper results/paper/run.sh            # from the repository root, after building
-#   RUNS=/work/runs/paper results/paper/run.sh --collect  # copy the finished runs' small files here
+#   RUNS=/work/runs/paper results/run.sh            # from the repository root, after building
+#   RUNS=/work/runs/paper results/run.sh --collect  # copy the runs' small files beside the list
+#   LIST=results/validation/khan/runs.txt RUNS=/work/runs/khan results/run.sh
 #
 # A run with a summary.json is finished; one with a checkpoint.h5 continues from it (--restart,
 # bit for bit as a straight run); any other starts from its command. A session that ends kills the
 # runs; the next one calls this again. --collect copies, per finished or partial run, command.txt
 # (the command without --out), the commit and thread count, summary.json, timeseries.csv and the
-# analysers' CSVs into results/paper/<medium>/<name>/, then writes sweep.csv and
+# analysers' CSVs into <the list's folder>/<name>/, then writes sweep.csv and
 # sweep_summary.json per medium with `sweep --collect` once all six points of a medium are there.
 set -u
-here=$(cd "$(dirname "$0")" && pwd)
-root=$(cd "$here/../.." && pwd)
+root=$(cd "$(dirname "$0")/.." && pwd)
+list=$(realpath "${LIST:-$root/results/paper/runs.txt}")
+here=$(dirname "$list")  # runs are collected beside their list
 bin=${BIN:-$root/build/examples}
 runs=${RUNS:?set RUNS to a folder outside the repository, e.g. RUNS=/work/runs/paper}
 jobs=${JOBS:-2}
 
-lines() { grep -v '^#' "$here/runs.txt" | grep -v '^$'; }
+lines() { grep -v '^#' "$list" | grep -v '^$'; }
 
 run_one() {  # name program args...
     local name=$1 program=$2
