@@ -25,6 +25,11 @@
 #include <grainflow/concepts/drag_closure.hpp>
 #include <grainflow/coupling/drag/di_felice.hpp>
 #include <grainflow/coupling/drag/ergun_wen_yu.hpp>
+#include <grainflow/coupling/drag/huilin_gidaspow.hpp>
+#include <grainflow/coupling/drag/beetstra.hpp>
+#include <grainflow/coupling/drag/koch_hill.hpp>
+#include <grainflow/coupling/drag/rong.hpp>
+#include <grainflow/coupling/drag/syamlal_obrien.hpp>
 #include <grainflow/correlations/fluidization.hpp>
 #include <grainflow/correlations/sauter.hpp>
 #include <grainflow/correlations/terminal_velocity.hpp>

@@ -24,4 +24,15 @@ concept DragClosure = requires(const C& c, const media::Fluid& fluid, double d, 
     { C::name } -> std::convertible_to<std::string_view>;
 };
 
+/// A drag closure for size mixtures: besides the particle's own diameter it reads the local
+/// Sauter mean diameter d32 = sum d^3 / sum d^2 of the particles in its cells (m), through
+/// `beta(fluid, d, af, slip_speed, d32)` (same requirements as `beta` above, for d32 > 0).
+/// The coupling detects this at compile time and computes the cells' d32, with the same mapping
+/// weights as af, only for closures that model it; monodisperse closures never see it.
+template <class C>
+concept MixtureDragClosure = DragClosure<C> && requires(const C& c, const media::Fluid& fluid, double d, double af,
+                                                        double slip_speed, double d32) {
+    { c.beta(fluid, d, af, slip_speed, d32) } noexcept -> std::same_as<double>;
+};
+
 }  // namespace grainflow::coupling
