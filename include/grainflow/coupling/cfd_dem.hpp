@@ -101,7 +101,9 @@ struct ExchangeBalance {
 /// One coupling step (`step()`), as the paper's algorithm:
 ///  1. map the particles onto the grid: af per cell (bounded below by alpha_min);
 ///  2. drag coefficients beta_i from the closure at the particle's af (the mapping's own weights)
-///     and slip to the current fluid velocity (trilinear), mapped with the same weights into
+///     and slip to the current fluid velocity (trilinear) — for a closure of size mixtures
+///     (MixtureDragClosure) also at the Sauter mean diameter of its cells, same weights —
+///     mapped with the same weights into
 ///     K = sum beta_i / V and the explicit source S = sum beta_i v_i / V;
 ///  3. one PISO step of dt_CFD = Nc dt_DEM with -K (u - v_p) semi-implicit;
 ///  4. fluid forces on every particle from the new fluid fields: drag beta_i (u(x_i) - v_i),
@@ -161,6 +163,9 @@ public:
     const ExchangeBalance& exchange() const { return balance_; }
     /// Drag coefficient beta_i of each particle at the last coupling (particle order of that time).
     const std::vector<double>& drag_coefficients() const { return beta_; }
+    /// For a MixtureDragClosure: the Sauter mean diameter each particle's closure read at the last
+    /// coupling (m, particle order of that time); empty for monodisperse closures.
+    const std::vector<double>& sauter_diameter_at_particles() const { return d32_at_particle_; }
 
     /// Restart state (core/state.hpp): the DEM under dem/, the fluid under fluid/, the coupling's
     /// counters, Us and the last exchange. The mapping and the per-particle samples are recomputed
@@ -230,11 +235,26 @@ private:
         mapping_.template sample_at_particles<double>(mapping_.void_fraction(), af_at_particle_);
         const double alpha_min = mapping_.settings().alpha_min;
         sample_fluid_velocity();
+        if constexpr (MixtureDragClosure<Drag>) {
+            // A closure for size mixtures also reads the Sauter mean diameter of the particle's
+            // cells, through the same weights as af. Monodisperse closures (the study's Di
+            // Felice) never instantiate this branch: their arithmetic is the loop below as is.
+            mapping_.map_sauter_diameter(p);
+            d32_at_particle_.resize(n);
+            mapping_.template sample_at_particles<double>(mapping_.sauter_diameter(), d32_at_particle_);
 #pragma omp parallel for schedule(static) num_threads(dem_.threads())
-        for (std::size_t i = 0; i < n; ++i) {
-            const double af = std::clamp(af_at_particle_[i], alpha_min, 1.0);
-            const Vec3 slip = fluid_at_particle_[i] - p.velocity[i];
-            beta_[i] = drag_.beta(medium_, 2.0 * p.radius[i], af, slip.norm());
+            for (std::size_t i = 0; i < n; ++i) {
+                const double af = std::clamp(af_at_particle_[i], alpha_min, 1.0);
+                const Vec3 slip = fluid_at_particle_[i] - p.velocity[i];
+                beta_[i] = drag_.beta(medium_, 2.0 * p.radius[i], af, slip.norm(), d32_at_particle_[i]);
+            }
+        } else {
+#pragma omp parallel for schedule(static) num_threads(dem_.threads())
+            for (std::size_t i = 0; i < n; ++i) {
+                const double af = std::clamp(af_at_particle_[i], alpha_min, 1.0);
+                const Vec3 slip = fluid_at_particle_[i] - p.velocity[i];
+                beta_[i] = drag_.beta(medium_, 2.0 * p.radius[i], af, slip.norm());
+            }
         }
         mapping_.map_exchange(p, beta_);
         mapping_.write_exchange(fluid_.fields());
@@ -413,6 +433,7 @@ private:
     Drag drag_;
     Mapping mapping_;
     std::vector<double> beta_, af_at_particle_, rate_;
+    std::vector<double> d32_at_particle_;  // only for a MixtureDragClosure
     std::vector<Vec3> cell_velocity_, cell_gradp_, fluid_at_particle_, gradp_at_particle_;
     std::uint64_t coupling_steps_ = 0, fluid_substeps_ = 0;
     CouplingTimings timings_;

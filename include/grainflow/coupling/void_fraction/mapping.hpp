@@ -360,6 +360,36 @@ public:
         exchange_ready_ = true;
     }
 
+    // ---- for closures of size mixtures: the cells' Sauter mean diameter ------------------------
+
+    /// Per cell, the Sauter mean diameter of the particles' shares in it, with the weights that
+    /// made af: d32_c = sum_i w_ic V_i / sum_i w_ic V_i / d_i (= sum w d^3 / sum w d^2), m; 0 in
+    /// a cell without solid. Only the coupling of a `MixtureDragClosure` calls this; the storage
+    /// is made on the first call and kept. Needs the parts of the last `map_volume` on `p`.
+    void map_sauter_diameter(const particles::ParticleSet& p) {
+        if (static_cast<Index>(p.size()) != n_)
+            grainflow::detail::fail("map_sauter_diameter got {} particles, but the last map_volume mapped {}: call "
+                                    "map_volume on the same particle set first, and do not re-sort the particles in "
+                                    "between",
+                                    p.size(), n_);
+        if (d32_.size() != solid_.size()) d32_.assign(solid_.size(), 0.0);  // first call only
+        const auto clo = static_cast<Index>(range_lo_), chi = static_cast<Index>(range_hi_);
+#pragma omp parallel for schedule(static)
+        for (Index c = clo; c < chi; ++c) {
+            const auto sc = static_cast<std::size_t>(c);
+            double v = 0.0, v_over_d = 0.0;
+            for (std::uint32_t e = start_[sc]; e < start_[sc + 1]; ++e) {
+                const std::uint32_t i = entry_particle_[e];
+                const double dv = entry_weight_[e] * volume_[i];
+                v += dv;
+                v_over_d += dv / (2.0 * p.radius[i]);
+            }
+            d32_[sc] = v_over_d > 0.0 ? v / v_over_d : 0.0;
+        }
+    }
+    /// The cells' d32 of the last `map_sauter_diameter` (m); empty before the first call.
+    std::span<const double> sauter_diameter() const { return d32_; }
+
     // ---- step 3: into the fluid fields ---------------------------------------------------------
 
     void write_void_fraction(fluid::FluidFields& f) const {
@@ -474,6 +504,7 @@ private:
     std::vector<double> entry_weight_;
     // per cell
     std::vector<double> open_volume_, solid_, af_, kv_;
+    std::vector<double> d32_;  // only for closures of size mixtures (map_sauter_diameter)
     std::vector<Vec3> mean_velocity_, source_;
 };
 
