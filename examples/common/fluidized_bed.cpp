@@ -22,7 +22,12 @@
 #include <grainflow/io/checkpoint.hpp>
 #include <grainflow/dem/packing.hpp>
 #include <grainflow/coupling/drag/di_felice.hpp>
+#include <grainflow/coupling/drag/beetstra.hpp>
 #include <grainflow/coupling/drag/ergun_wen_yu.hpp>
+#include <grainflow/coupling/drag/huilin_gidaspow.hpp>
+#include <grainflow/coupling/drag/koch_hill.hpp>
+#include <grainflow/coupling/drag/rong.hpp>
+#include <grainflow/coupling/drag/syamlal_obrien.hpp>
 #include <grainflow/coupling/void_fraction/centre.hpp>
 #include <grainflow/coupling/void_fraction/divided.hpp>
 #include <grainflow/fluid/field_output.hpp>
@@ -687,7 +692,9 @@ app::Options make_options(const char* name, const media::Fluid& default_medium) 
     opt.add_double("dt-dem", 5e-6, "DEM time step [s]", {.min = 0.0, .min_open = true, .max = 1e-3});
     opt.add_int("coupling-interval", 40, "DEM steps per CFD step", {.min = 1, .max = 100000});
     opt.add_int_list("cells", {}, "fluid cells NX,NY,NZ (default: the paper's medium-grid spacing)", {.min = 3, .max = 100000}, 3);
-    opt.add_choice("drag", "difelice", {"difelice", "ergun-wen-yu"}, "drag closure");
+    opt.add_choice("drag", "difelice",
+                   {"difelice", "ergun-wen-yu", "huilin-gidaspow", "beetstra", "koch-hill", "rong", "syamlal-obrien"},
+                   "drag closure (theory.md: the study's is difelice; beetstra reads the cells' Sauter mean diameter)");
     opt.add_choice("void-fraction", "divided", {"divided", "centre"}, "void-fraction scheme");
     opt.add_double("rho-f", default_medium.density, "fluid density [kg/m3]", {.min = 0.0, .min_open = true, .max = 3e4});
     opt.add_double("mu-f", default_medium.viscosity, "fluid dynamic viscosity [Pa s]", {.min = 0.0, .min_open = true, .max = 100.0});
@@ -956,6 +963,16 @@ int run_fluidized_bed(int argc, char** argv, const char* name, const media::Flui
             return divided ? fluidize(spec, std::move(bed), coupling::drag::DiFelice{}, coupling::void_fraction::Divided{})
                            : fluidize(spec, std::move(bed), coupling::drag::DiFelice{}, coupling::void_fraction::Centre{});
         }
+        // The other closures: each its own model type, chosen here once.
+        auto run = [&](auto closure) {
+            return divided ? fluidize(spec, std::move(bed), closure, coupling::void_fraction::Divided{})
+                           : fluidize(spec, std::move(bed), closure, coupling::void_fraction::Centre{});
+        };
+        if (drag == "huilin-gidaspow") return run(coupling::drag::HuilinGidaspow{});
+        if (drag == "beetstra") return run(coupling::drag::Beetstra{});
+        if (drag == "koch-hill") return run(coupling::drag::KochHill{});
+        if (drag == "rong") return run(coupling::drag::Rong{});
+        if (drag == "syamlal-obrien") return run(coupling::drag::SyamlalOBrien{});
         return divided ? fluidize(spec, std::move(bed), coupling::drag::ErgunWenYu{}, coupling::void_fraction::Divided{})
                        : fluidize(spec, std::move(bed), coupling::drag::ErgunWenYu{}, coupling::void_fraction::Centre{});
     });
