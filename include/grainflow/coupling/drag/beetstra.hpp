@@ -32,9 +32,10 @@ namespace grainflow::coupling::drag {
 ///
 ///     F_d,i / (3 pi mu d_i U) = y_i F(phi, <Re>)   =>   beta_i = 3 pi mu d_i af y_i F(phi, <Re>)
 ///
-/// This is the model-A factor of the authors' erratum as MFiX implements it. Kept, the cubic term
-/// would give 1 + 0.064 af instead of 1 in a monodisperse bed; without it y_i = 1 is the
-/// monodisperse closure exactly.
+/// Dropping the cubic term for model A follows the authors' erratum; the factor y_i is derived
+/// here, and the derivation is redone in the tests. Kept, the cubic term would give
+/// 1 + 0.064 af instead of 1 in a monodisperse bed; without it y_i = 1 is the monodisperse
+/// closure exactly.
 /// The coupling passes <d> (the d32 of the particle's cells, from the mapping's weights) through
 /// the five-argument `beta`; the four-argument form is the monodisperse closure (<d> = d).
 ///
