@@ -22,7 +22,12 @@
 #include <grainflow/io/checkpoint.hpp>
 #include <grainflow/dem/packing.hpp>
 #include <grainflow/coupling/drag/di_felice.hpp>
+#include <grainflow/coupling/drag/beetstra.hpp>
 #include <grainflow/coupling/drag/ergun_wen_yu.hpp>
+#include <grainflow/coupling/drag/huilin_gidaspow.hpp>
+#include <grainflow/coupling/drag/koch_hill.hpp>
+#include <grainflow/coupling/drag/rong.hpp>
+#include <grainflow/coupling/drag/syamlal_obrien.hpp>
 #include <grainflow/coupling/void_fraction/centre.hpp>
 #include <grainflow/coupling/void_fraction/divided.hpp>
 #include <grainflow/coupling/void_fraction/spread.hpp>
@@ -709,7 +714,9 @@ app::Options make_options(const char* name, const media::Fluid& default_medium) 
                    "the study's grid spacing: coarse 31x31x84, medium 37x39x105, fine 45x47x126 cells in its 0.14 m x "
                    "0.45 m column (the same spacing in another column)");
     opt.add_int_list("cells", {}, "fluid cells NX,NY,NZ (default: from --grid)", {.min = 3, .max = 100000}, 3);
-    opt.add_choice("drag", "difelice", {"difelice", "ergun-wen-yu"}, "drag closure");
+    opt.add_choice("drag", "difelice",
+                   {"difelice", "ergun-wen-yu", "huilin-gidaspow", "beetstra", "koch-hill", "rong", "syamlal-obrien"},
+                   "drag closure (theory.md: the study's is difelice; beetstra reads the cells' Sauter mean diameter)");
     opt.add_choice("void-fraction", "divided", {"divided", "centre", "spread"},
                    "void-fraction scheme (spread: particles wider than 1.5 cells spread over the cells around them, "
                    "for beads larger than the cells)");
@@ -1002,7 +1009,13 @@ int run_fluidized_bed(int argc, char** argv, const char* name, const media::Flui
                                 coupling::void_fraction::Spread{opt.real("spread-factor"), opt.real("spread-above")});
             return fluidize(spec, std::move(bed), drag, coupling::void_fraction::Centre{});
         };
-        if (opt.text("drag") == "difelice") return with_scheme(coupling::drag::DiFelice{});
+        const std::string& drag = opt.text("drag");
+        if (drag == "difelice") return with_scheme(coupling::drag::DiFelice{});
+        if (drag == "huilin-gidaspow") return with_scheme(coupling::drag::HuilinGidaspow{});
+        if (drag == "beetstra") return with_scheme(coupling::drag::Beetstra{});
+        if (drag == "koch-hill") return with_scheme(coupling::drag::KochHill{});
+        if (drag == "rong") return with_scheme(coupling::drag::Rong{});
+        if (drag == "syamlal-obrien") return with_scheme(coupling::drag::SyamlalOBrien{});
         return with_scheme(coupling::drag::ErgunWenYu{});
     });
 }
