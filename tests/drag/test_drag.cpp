@@ -1,7 +1,11 @@
 #include <catch2/catch.hpp>
 #include <grainflow/concepts/drag_closure.hpp>
 #include <grainflow/coupling/drag/di_felice.hpp>
+#include <grainflow/coupling/drag/beetstra.hpp>
 #include <grainflow/coupling/drag/ergun_wen_yu.hpp>
+#include <grainflow/coupling/drag/koch_hill.hpp>
+#include <grainflow/coupling/drag/rong.hpp>
+#include <grainflow/coupling/drag/syamlal_obrien.hpp>
 #include <grainflow/media.hpp>
 #include <cmath>
 
@@ -171,10 +175,11 @@ TEST_CASE("Ergun/Wen-Yu: single-sphere limit, zero slip, and the documented jump
     CHECK(smooth.beta(w, d, 0.95, 0.01) == Approx(sharp.beta(w, d, 0.95, 0.01)).epsilon(3e-3));
 }
 
-TEST_CASE("both closures grow with slip and with solids fraction") {
+TEST_CASE("every closure grows with slip and with solids fraction in the bed's range") {
     const auto a = media::air();
     const double d = 4e-3;
     auto check = [&](const auto& c) {
+        INFO(c.name);
         double prev = 0.0;
         for (double s = 0.01; s < 20.0; s *= 1.5) {
             const double f = c.beta(a, d, 0.6, s) * s;
@@ -186,4 +191,8 @@ TEST_CASE("both closures grow with slip and with solids fraction") {
     };
     check(DiFelice{});
     check(ErgunWenYu{});
+    check(coupling::drag::Beetstra{});
+    check(coupling::drag::KochHill{});
+    check(coupling::drag::Rong{});
+    check(coupling::drag::SyamlalOBrien{});
 }

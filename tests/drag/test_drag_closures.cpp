@@ -272,23 +272,3 @@ TEST_CASE("every closure is finite and >= 0 at zero slip and for 0 < af <= 1, an
         CHECK(SyamlalOBrien{}.beta(w, d, af, 0.0) == Approx(kPi / 8 * 23.04 * mu * d * std::pow(af, -3.14)).epsilon(1e-12));
     }
 }
-
-TEST_CASE("the new closures grow with slip and with solids fraction in the bed's range") {
-    const auto a = media::air();
-    const double d = 4e-3;
-    auto check = [&](const auto& c, const char* name) {
-        INFO(name);
-        double prev = 0.0;
-        for (double s = 0.01; s < 20.0; s *= 1.5) {
-            const double f = c.beta(a, d, 0.6, s) * s;
-            CHECK(f > prev);
-            prev = f;
-        }
-        CHECK(c.beta(a, d, 0.4, 1.0) > c.beta(a, d, 0.6, 1.0));
-        CHECK(c.beta(a, d, 0.6, 1.0) > c.beta(a, d, 0.9, 1.0));
-    };
-    check(Beetstra{}, "beetstra");
-    check(KochHill{}, "koch-hill");
-    check(Rong{}, "rong");
-    check(SyamlalOBrien{}, "syamlal-obrien");
-}
