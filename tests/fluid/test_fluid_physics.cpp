@@ -15,6 +15,34 @@ static_assert(concepts::FluidSolver<fluid::VansPiso<fluid::solvers::Multigrid>>)
 static_assert(concepts::FluidSolver<fluid::VansPiso<fluid::solvers::EigenCG>>);
 static_assert(!concepts::FluidSolver<fluid::Grid>);
 
+namespace {
+// The smallest fluid solver the coupling accepts: every call CfdDem makes, and no more. Each
+// variant below lacks one of them and must be refused, so the concept names all of them.
+template <bool Inlet, bool Stats, bool Cells>
+struct StubFluid {
+    fluid::Grid g{geometry::Column::box(0.01, 0.01, 0.01), {3, 3, 3}};
+    fluid::FluidFields f;
+    fluid::StepStats s;
+    const fluid::Grid& grid() const { return g; }
+    fluid::FluidFields& fields() { return f; }
+    void set_inlet_velocity(double) requires Inlet {}
+    const fluid::StepStats& step(double) { return s; }
+    const fluid::StepStats& last_stats() const requires Stats { return s; }
+    void mark_void_fraction_baseline() {}
+    void after_restore() {}
+    double time() const { return 0.0; }
+    void cell_velocities(std::vector<Vec3>&) const requires Cells {}
+    void cell_pressure_gradients(std::vector<Vec3>&) const requires Cells {}
+    Vec3 velocity_at(const Vec3&) const { return Vec3::Zero(); }
+    Vec3 pressure_gradient_at(const Vec3&) const { return Vec3::Zero(); }
+    double mean_pressure_at(double) const { return 0.0; }
+};
+}  // namespace
+static_assert(concepts::FluidSolver<StubFluid<true, true, true>>);
+static_assert(!concepts::FluidSolver<StubFluid<false, true, true>>);  // no inlet velocity to ramp
+static_assert(!concepts::FluidSolver<StubFluid<true, false, true>>);  // no Courant number for the sub-steps
+static_assert(!concepts::FluidSolver<StubFluid<true, true, false>>);  // no cell fields for the particles
+
 TEST_CASE("cut cells: the open volume of the cylinder grid is pi D^2/4 H, box grids are all open") {
     auto col = geometry::Column::cylinder(0.14, 0.45);
     fluid::Grid g(col, {37, 39, 105});
