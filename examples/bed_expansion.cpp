@@ -11,6 +11,7 @@
 #include <grainflow/coupling/drag/ergun_wen_yu.hpp>
 #include <grainflow/io/atomic_file.hpp>
 #include <grainflow/media.hpp>
+#include <algorithm>
 #include <array>
 #include <filesystem>
 #include <fmt/core.h>
@@ -51,15 +52,25 @@ int main(int argc, char** argv) {
         // Per species: the standard terminal velocity (Schiller-Naumann, Gidaspow's single-particle
         // limit) and Richardson-Zaki's exponent with the wall effect d / D.
         std::array<double, 2> ut{}, n{};
+        double carry_out = 1e300;  // the lowest Us that carries a species out under one of the models
         for (int s = 0; s < 2; ++s) {
             ut[s] = correlations::terminal_velocity(gidaspow, fluid, d[s], rho_p);
+            const double ut_difelice = correlations::terminal_velocity(difelice, fluid, d[s], rho_p);
+            carry_out = std::min({carry_out, ut[s], ut_difelice});
             n[s] = correlations::richardson_zaki_exponent(fluid.density * ut[s] * d[s] / fluid.viscosity, d[s] / big_d);
             fmt::print("bed_expansion: {} mm beads: u_t {:.4g} m/s (standard drag curve; Di Felice's {:.4g}), "
                        "Richardson-Zaki n = {:.3f}\n",
-                       1e3 * d[s], ut[s], correlations::terminal_velocity(difelice, fluid, d[s], rho_p), n[s]);
+                       1e3 * d[s], ut[s], ut_difelice, n[s]);
         }
+        // A layer at af = 1 has left the bed and has no height: say so rather than report one.
+        for (double us : opt.real_list("us"))
+            if (!(us < carry_out))
+                grainflow::detail::fail("--us {} m/s is at or above {:.4g} m/s, the terminal velocity of a species under "
+                                        "one of the models: that layer would be carried out of the bed; give "
+                                        "velocities below it",
+                                        us, carry_out);
         auto height = [&](int s, double af) {
-            return correlations::layer_height(mass[static_cast<std::size_t>(s)], rho_p, area, std::min(af, 0.999));
+            return correlations::layer_height(mass[static_cast<std::size_t>(s)], rho_p, area, af);
         };
         std::string csv = "us,af_small_rz,af_large_rz,af_small_difelice,af_large_difelice,af_small_gidaspow,"
                           "af_large_gidaspow,richardson_zaki_total_m,difelice_total_m,gidaspow_total_m,"

@@ -104,6 +104,11 @@ add_test(NAME "programs: bed_expansion of the validation bed"
 set_tests_properties("programs: bed_expansion of the validation bed" PROPERTIES
   PASS_REGULAR_EXPRESSION "3 mm beads: u_t 0.332[0-9] m/s \\(standard drag curve; Di Felice's 0.275[0-9]\\).*0.170 \\|.*written .*expansion.csv")
 
+add_test(NAME "programs: bed_expansion refuses a velocity that carries a layer out"
+         COMMAND bed_expansion --us 0.141,0.3 --out ${_ex_work}/bed_expansion_bad)
+set_tests_properties("programs: bed_expansion refuses a velocity that carries a layer out" PROPERTIES
+  PASS_REGULAR_EXPRESSION "error: --us 0.3 m/s is at or above 0.275[0-9] m/s")
+
 # The study's grids (its mesh study) by name, and a --cells that disagrees.
 add_test(NAME "programs: water_bed --grid coarse is the study's coarse grid"
          COMMAND water_bed --column-diameter 0.14 --column-height 0.45 --grid coarse --dry-run)
