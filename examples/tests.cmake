@@ -193,3 +193,13 @@ if(_plot_python)
 else()
   message(STATUS "examples: no Python 3 with numpy and matplotlib (Debian: python3-numpy python3-matplotlib); the plot.py test is skipped")
 endif()
+
+# first_bed: the smallest complete program (docs/guide.md). Its bed, fluidized at 3 Umf, must
+# carry its buoyant weight: the pressure drop over 0.05-0.1 s within [0.90, 1.05] of it (the
+# shortfall is what a bed still expanding and the walls hold; 0.93 measured). Release only: under
+# the sanitizers its settling and 0.1 s of flow take minutes, and water_bed covers the same code.
+if(NOT GRAINFLOW_SANITIZE)
+  add_test(NAME "programs: first_bed" COMMAND first_bed 0.1)
+  set_tests_properties("programs: first_bed" PROPERTIES TIMEOUT 120 ENVIRONMENT "OMP_NUM_THREADS=1"
+                       PASS_REGULAR_EXPRESSION "\\((0\\.9[0-9]*|1\\.0[0-4][0-9]*) of it\\)")
+endif()

@@ -18,6 +18,7 @@
 #include <grainflow/correlations/sauter.hpp>
 #include <grainflow/coupling/cfd_dem.hpp>
 #include <grainflow/coupling/health.hpp>
+#include <grainflow/coupling/run.hpp>
 #include <grainflow/core/state.hpp>
 #include <grainflow/io/checkpoint.hpp>
 #include <grainflow/dem/packing.hpp>
@@ -117,53 +118,85 @@ struct RunAnalysers {
     std::vector<double> coordination_times;
     double wall_seconds = 0.0;
 
-    /// Calls f(name, analyser) for every analyser in use, under its checkpoint name.
+    /// Calls f(name, csv, analyser) for every analyser in use, in the order they are sampled:
+    /// `name` is its group in the checkpoint, `csv` its file in the run's folder (without .csv).
+    /// The one list of the analysers: their state, their sampling and their CSVs all go through it.
     template <class F>
     void for_each_analyser(F&& f) {
-        for (auto& l : lacey) f("lacey_" + cell_tag(l.params().cell), l);
-        f("msd", msd);
-        f("coordination", coordination);
-        auto optional = [&](const char* name, auto& a) {
-            if (a) f(name, *a);
-        };
-        optional("trajectories", trajectories);
-        optional("radial_profile", radial);
-        optional("axial_profile", axial);
-        optional("contact_force_pdf", contact_pdf);
-        optional("drag_force_pdf", drag_pdf);
-        optional("fluid_velocity_fluctuation", fluctuation);
-        optional("mid_plane", mid_plane);
-        optional("force_balance", force_balance);
-        for (auto& a : contact_pdf_at) f("contact_force_pdf_" + time_tag(a.params().t_start), a);
-        for (auto& a : drag_pdf_at) f("drag_force_pdf_" + time_tag(a.params().t_start), a);
+        each(*this, f);
     }
+    template <class F>
+    void for_each_analyser(F&& f) const {
+        each(*this, f);
+    }
+    template <class Self, class F>
+    static void each(Self& self, F& f) {  // for the const and the non-const list alike
+        for (auto& l : self.lacey) {
+            const std::string tag = "lacey_" + cell_tag(l.params().cell);
+            f(tag, tag, l);
+        }
+        f("msd", "msd", self.msd);
+        auto optional = [&](const char* name, auto& a) {
+            if (a) f(name, name, *a);
+        };
+        optional("trajectories", self.trajectories);
+        f("coordination", "coordination_number", self.coordination);
+        optional("radial_profile", self.radial);
+        optional("axial_profile", self.axial);
+        optional("contact_force_pdf", self.contact_pdf);  // its CSV is a header only while every force is 0
+        optional("drag_force_pdf", self.drag_pdf);
+        optional("fluid_velocity_fluctuation", self.fluctuation);
+        optional("mid_plane", self.mid_plane);
+        optional("force_balance", self.force_balance);
+        for (auto& a : self.contact_pdf_at) {
+            const std::string tag = "contact_force_pdf_" + time_tag(a.params().t_start);
+            f(tag, tag, a);
+        }
+        for (auto& a : self.drag_pdf_at) {
+            const std::string tag = "drag_force_pdf_" + time_tag(a.params().t_start);
+            f(tag, tag, a);
+        }
+    }
+
+    /// Every analyser samples the model at `t` (one coupling step has just ended, or t = 0).
+    template <class Model>
+    void sample(double t, Model& model) {
+        const auto& p = model.particles();
+        for_each_analyser([&](const std::string&, const std::string&, auto& a) {
+            using A = std::remove_cvref_t<decltype(a)>;
+            if constexpr (std::is_same_v<A, analysis::CoordinationNumber>) {
+                model.dem().update_coordination_numbers();
+                a.sample(t, p);
+            } else if constexpr (std::is_same_v<A, analysis::FluidVelocityFluctuation>) {
+                a.sample(t, model.fluid());
+            } else if constexpr (std::is_same_v<A, analysis::MidPlane>) {
+                a.sample(t, model.fluid(), p);
+            } else if constexpr (std::is_same_v<A, analysis::VerticalForceBalance>) {
+                const auto& dem = model.dem();
+                double side = 0.0;  // walls: floor, lid, then the sides
+                for (std::size_t w = 2; w < dem.column().walls().size(); ++w) side += dem.wall_force_z(w);
+                a.sample(t, p, dem.wall_force_z(0), dem.wall_force_z(1), side);
+            } else {
+                a.sample(t, p);
+            }
+        });
+        coordination_times.push_back(t);
+    }
+
     /// Restart state: every analyser's accumulators (their parameters come from the options).
     template <class V>
     void visit_state(V&& v) {
-        for_each_analyser([&](const std::string& name, auto& a) { state::visit_nested(v, name, a); });
+        for_each_analyser([&](const std::string& name, const std::string&, auto& a) { state::visit_nested(v, name, a); });
         v("coordination_times", coordination_times);
     }
     void after_restore() {
-        for_each_analyser([](const std::string&, auto& a) {
+        for_each_analyser([](const std::string&, const std::string&, auto& a) {
             if constexpr (requires { a.after_restore(); }) a.after_restore();
         });
     }
 
     void write(const std::filesystem::path& dir) const {
-        for (const auto& l : lacey) l.write_csv(dir / fmt::format("lacey_{}.csv", cell_tag(l.params().cell)));
-        msd.write_csv(dir / "msd.csv");
-        if (trajectories) trajectories->write_csv(dir / "trajectories.csv");
-        coordination.write_csv(dir / "coordination_number.csv");
-        radial->write_csv(dir / "radial_profile.csv");
-        axial->write_csv(dir / "axial_profile.csv");
-        contact_pdf->write_csv(dir / "contact_force_pdf.csv");  // header only while every force is 0
-        drag_pdf->write_csv(dir / "drag_force_pdf.csv");
-        fluctuation->write_csv(dir / "fluid_velocity_fluctuation.csv");
-        mid_plane->write_csv(dir / "mid_plane.csv");
-        force_balance->write_csv(dir / "force_balance.csv");
-        for (const auto& a : contact_pdf_at)
-            a.write_csv(dir / fmt::format("contact_force_pdf_{}.csv", time_tag(a.params().t_start)));
-        for (const auto& a : drag_pdf_at) a.write_csv(dir / fmt::format("drag_force_pdf_{}.csv", time_tag(a.params().t_start)));
+        for_each_analyser([&](const std::string&, const std::string& csv, const auto& a) { a.write_csv(dir / (csv + ".csv")); });
     }
 };
 
@@ -324,27 +357,10 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
                 analysis::DragForcePdf::Params{.bins = as.pdf_bins, .t_start = t, .t_end = t, .gravity = g});
         }
     }
-    const std::size_t n_walls = spec.column.walls().size();
     // Sample every analyser at `t` (one coupling step has just ended, or t = 0).
     auto analyse = [&](double t) {
         const auto t0 = clock::now();
-        for (auto& l : an.lacey) l.sample(t, p);
-        an.msd.sample(t, p);
-        an.trajectories->sample(t, p);
-        model.dem().update_coordination_numbers();
-        an.coordination.sample(t, p);
-        an.coordination_times.push_back(t);
-        an.radial->sample(t, p);
-        an.axial->sample(t, p);
-        an.contact_pdf->sample(t, p);
-        an.drag_pdf->sample(t, p);
-        an.fluctuation->sample(t, model.fluid());
-        an.mid_plane->sample(t, model.fluid(), p);
-        double side = 0.0;  // walls: floor, lid, then the sides
-        for (std::size_t w = 2; w < n_walls; ++w) side += model.dem().wall_force_z(w);
-        an.force_balance->sample(t, p, model.dem().wall_force_z(0), model.dem().wall_force_z(1), side);
-        for (auto& a : an.contact_pdf_at) a.sample(t, p);
-        for (auto& a : an.drag_pdf_at) a.sample(t, p);
+        an.sample(t, model);
         an.wall_seconds += std::chrono::duration<double>(clock::now() - t0).count();
     };
 
@@ -352,7 +368,6 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     analysis::PressureDrop pressure_to_outlet({.t_start = average_from});  // inlet to outlet: the freeboard's share too
     analysis::BedHeight bed_height({.threshold = as.bed_threshold});
     std::vector<double> profile, z, row;
-    coupling::RunHealth health(health_limits_for(spec));
 
     // Everything a continued run needs, written to a temporary and renamed (never a half file).
     auto write_checkpoint = [&](const std::filesystem::path& path) {
@@ -420,103 +435,99 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     const double height0 = ps.bed_height_initial;
     const auto n0 = static_cast<std::size_t>(ps.particles_initial);
     const double mass0 = ps.mass_initial;
-    const auto write_stride = std::max<std::uint64_t>(1, std::llround(spec.write_every / model.cfd_time_step()));
-    const auto sample_stride = std::max<std::uint64_t>(1, std::llround(as.every / model.cfd_time_step()));
-    const auto checkpoint_stride =
-        spec.checkpoint_every > 0 ? std::max<std::uint64_t>(1, std::llround(spec.checkpoint_every / model.cfd_time_step())) : 0;
     const auto checkpoint_path = spec.out / "checkpoint.h5";
-    double last_checkpoint_time = restart ? model.time() : -1.0;
+    using Model = std::remove_cvref_t<decltype(model)>;
     const double start_time = model.time();
-    auto last_progress = wall_start;
-    double bed_wall = 0.0, health_wall = 0.0, output_wall = 0.0;
-    model.reset_timings();  // the time split covers this process's steps
     const std::uint64_t first_step = model.coupling_steps() + 1;
-    for (std::uint64_t s = first_step; s <= last_step; ++s) {
-        try {
-            model.step();
-            const auto th = clock::now();
-            health.check(model);
-            health_wall += std::chrono::duration<double>(clock::now() - th).count();
-        } catch (const run_error& e) {
-            // Stop with the state as it is, for inspection; checkpoint.h5 stays the last good one.
-            const auto stop_path = spec.out / "checkpoint_at_stop.h5";
-            std::string saved;
-            try {
-                write_checkpoint(stop_path);
-                saved = fmt::format(" The state at the stop is in {}.", stop_path.string());
-            } catch (const std::exception& w) {
-                saved = fmt::format(" (The state at the stop could not be written: {}.)", w.what());
-            }
-            const std::string last =
-                last_checkpoint_time >= 0
-                    ? fmt::format(" The last good checkpoint is {} (t = {:.6g} s); --restart continues from it with the "
-                                  "same options (a changed option needs a new run).",
-                                  checkpoint_path.string(), last_checkpoint_time)
-                    : std::string(" No checkpoint was written before the stop (--checkpoint-every).");
-            throw run_error(fmt::format("{} stopped at t = {:.6g} s: {}.{}{}", spec.program, model.time(), e.what(), saved, last));
-        }
-        const double t = model.time();
+    double bed_wall = 0.0, output_wall = 0.0;
+    double height = 0.0, dp = 0.0;  // of the last coupling step
+    model.reset_timings();  // the time split covers this process's steps
+
+    // The observers of a coupling step, in the order they look at it (coupling/run.hpp): the
+    // health check, the bed height and pressure drop (every step), the analysers and the time
+    // series, the snapshots and CSVs, the checkpoint, the progress line.
+    coupling::HealthObserver health(health_limits_for(spec));
+    auto bed_and_pressure = coupling::every(1, [&](const Model& m, const coupling::RunPoint& at) {
         const auto tb = clock::now();
-        const double height = bed_height_of(p, spec.column, as.bed_threshold, profile, z);
-        const double dp = pressure.sample(t, model.fluid(), 0.0, height);
-        pressure_to_outlet.sample(t, model.fluid(), 0.0, spec.column.height());
+        height = bed_height_of(p, spec.column, as.bed_threshold, profile, z);
+        dp = pressure.sample(at.time, m.fluid(), 0.0, height);
+        pressure_to_outlet.sample(at.time, m.fluid(), 0.0, spec.column.height());
         bed_wall += std::chrono::duration<double>(clock::now() - tb).count();
-        if (s % sample_stride == 0 || s == steps) {
-            bed_height.sample(t, z, profile);
-            if (as.enabled) analyse(t);
-            const auto& fs = model.fluid().last_stats();
-            std::size_t near_lid = 0;
-            const double z_band = spec.column.height() - 0.05;
-            for (std::size_t i = 0; i < p.size(); ++i) near_lid += p.position[i].z() > z_band;
-            row = {t, height, dp, fs.max_courant, health.last().overlap.ratio, static_cast<double>(fs.pressure_iterations),
-                   health.last().top_layer_solids_fraction,
-                   p.empty() ? 0.0 : static_cast<double>(near_lid) / static_cast<double>(p.size())};
-            if (as.enabled) {
-                for (const auto& l : an.lacey) row.push_back(l.results().back().index);
-                const auto& m = an.msd.samples().back().msd;
-                row.push_back(small_species < m.size() ? m[small_species] : NAN);
-                row.push_back(large_species < m.size() ? m[large_species] : NAN);
-                row.push_back(an.coordination.mean(an.coordination.samples().size() - 1));
-                for (double& v : row)
-                    if (!std::isfinite(v)) v = -1.0;  // undefined (e.g. Lacey with < 2 valid cells)
-            }
-            timeseries.append(row);
+    });
+    auto series = coupling::every(coupling::steps_per(model, as.every), [&](const Model& m, const coupling::RunPoint& at) {
+        const double t = at.time;
+        bed_height.sample(t, z, profile);
+        if (as.enabled) analyse(t);
+        const auto& fs = m.fluid().last_stats();
+        std::size_t near_lid = 0;
+        const double z_band = spec.column.height() - 0.05;
+        for (std::size_t i = 0; i < p.size(); ++i) near_lid += p.position[i].z() > z_band;
+        row = {t, height, dp, fs.max_courant, health.last().overlap.ratio, static_cast<double>(fs.pressure_iterations),
+               health.last().top_layer_solids_fraction,
+               p.empty() ? 0.0 : static_cast<double>(near_lid) / static_cast<double>(p.size())};
+        if (as.enabled) {
+            for (const auto& l : an.lacey) row.push_back(l.results().back().index);
+            const auto& msd = an.msd.samples().back().msd;
+            row.push_back(small_species < msd.size() ? msd[small_species] : NAN);
+            row.push_back(large_species < msd.size() ? msd[large_species] : NAN);
+            row.push_back(an.coordination.mean(an.coordination.samples().size() - 1));
+            for (double& v : row)
+                if (!std::isfinite(v)) v = -1.0;  // undefined (e.g. Lacey with < 2 valid cells)
         }
+        timeseries.append(row);
+    });
+    auto snapshots = coupling::every(coupling::steps_per(model, spec.write_every), [&](const Model& m, const coupling::RunPoint& at) {
         const auto to = clock::now();
-        if (s % write_stride == 0 || s == steps) {
-            particle_out.write(t, p);
-            fluid::write_fields(fluid_out, model.fluid());
-            pressure.write_csv(spec.out / "pressure_drop.csv");
-            bed_height.write_csv(spec.out / "bed_height.csv");
-            if (as.enabled) {
-                const auto tw = clock::now();
-                an.write(spec.out);
-                const double analysers_csv = std::chrono::duration<double>(clock::now() - tw).count();
-                an.wall_seconds += analysers_csv;
-                output_wall -= analysers_csv;  // counted with the analysers
-            }
+        particle_out.write(at.time, p);
+        fluid::write_fields(fluid_out, m.fluid());
+        pressure.write_csv(spec.out / "pressure_drop.csv");
+        bed_height.write_csv(spec.out / "bed_height.csv");
+        double analysers_csv = 0.0;
+        if (as.enabled) {
+            const auto tw = clock::now();
+            an.write(spec.out);
+            analysers_csv = std::chrono::duration<double>(clock::now() - tw).count();
+            an.wall_seconds += analysers_csv;  // counted with the analysers
         }
-        if (checkpoint_stride > 0 && (s % checkpoint_stride == 0 || s == steps || s == last_step)) {
+        output_wall += std::chrono::duration<double>(clock::now() - to).count() - analysers_csv;
+    });
+    coupling::CheckpointObserver checkpoints(
+        coupling::steps_per(model, spec.checkpoint_every),
+        [&](const Model&, const coupling::RunPoint&) {
+            const auto tc = clock::now();
             write_checkpoint(checkpoint_path);
-            last_checkpoint_time = t;
+            output_wall += std::chrono::duration<double>(clock::now() - tc).count();
+        },
+        restart ? model.time() : -1.0);
+    coupling::ProgressReport progress(
+        spec.progress_every, [&](const Model&) { return fmt::format("dP {:.1f} Pa, H {:.4f} m", dp, height); }, wall_start);
+    try {
+        coupling::run(model, {.end_time = spec.end_time, .stop_at = spec.stop_at}, health, bed_and_pressure, series,
+                      snapshots, checkpoints, progress);
+    } catch (const run_error& e) {
+        // Stop with the state as it is, for inspection; checkpoint.h5 stays the last good one.
+        const auto stop_path = spec.out / "checkpoint_at_stop.h5";
+        std::string saved;
+        try {
+            write_checkpoint(stop_path);
+            saved = fmt::format(" The state at the stop is in {}.", stop_path.string());
+        } catch (const std::exception& w) {
+            saved = fmt::format(" (The state at the stop could not be written: {}.)", w.what());
         }
-        const auto now = clock::now();
-        output_wall += std::chrono::duration<double>(now - to).count();
-        const double wall = std::chrono::duration<double>(now - wall_start).count();
-        if (std::chrono::duration<double>(now - last_progress).count() >= spec.progress_every || s == last_step) {
-            const double rate = (t - start_time) / wall * 3600.0;
-            fmt::print("  t = {:.4f} s of {:.4g} | wall {:.0f} s | ETA {:.0f} s | {:.3g} simulated s per wall hour | "
-                       "dP {:.1f} Pa, H {:.4f} m\n",
-                       t, spec.end_time, wall, (spec.end_time - t) / std::max(rate, 1e-30) * 3600.0, rate, dp, height);
-            std::fflush(stdout);
-            last_progress = now;
-        }
+        const std::string last =
+            checkpoints.last_time() >= 0
+                ? fmt::format(" The last good checkpoint is {} (t = {:.6g} s); --restart continues from it with the "
+                              "same options (a changed option needs a new run).",
+                              checkpoint_path.string(), checkpoints.last_time())
+                : std::string(" No checkpoint was written before the stop (--checkpoint-every).");
+        throw run_error(fmt::format("{} stopped at t = {:.6g} s: {}.{}{}", spec.program, model.time(), e.what(), saved, last));
     }
+    const double health_wall = health.wall_seconds();
     if (last_step < steps) {
         fmt::print("{}: stopped at t = {:.6g} s as --stop-at asked; the outputs are those of a run interrupted there "
                    "(no summary){}\n",
                    spec.program, model.time(),
-                   checkpoint_stride > 0 ? fmt::format("; --restart {} continues it", checkpoint_path.string()) : "");
+                   spec.checkpoint_every > 0 ? fmt::format("; --restart {} continues it", checkpoint_path.string()) : "");
         return 0;
     }
     const double wall = std::chrono::duration<double>(clock::now() - wall_start).count();
