@@ -58,7 +58,8 @@ set(_wb ${_ex_work}/water_bed)
 set(_wb_files ${_wb}/summary.json ${_wb}/timeseries.csv ${_wb}/pressure_drop.csv ${_wb}/bed_height.csv
     ${_wb}/lacey_5mm.csv ${_wb}/lacey_7p5mm.csv ${_wb}/lacey_10mm.csv ${_wb}/msd.csv ${_wb}/trajectories.csv
     ${_wb}/coordination_number.csv ${_wb}/contact_force_pdf.csv ${_wb}/drag_force_pdf.csv ${_wb}/radial_profile.csv
-    ${_wb}/axial_profile.csv ${_wb}/fluid_velocity_fluctuation.csv ${_wb}/mid_plane.csv ${_wb}/particles.h5
+    ${_wb}/axial_profile.csv ${_wb}/fluid_velocity_fluctuation.csv ${_wb}/mid_plane.csv ${_wb}/species_layers.csv
+    ${_wb}/particles.h5
     ${_wb}/fluid.h5)
 string(REPLACE ";" "|" _wb_files "${_wb_files}")
 add_test(NAME "programs: water_bed writes every analyser's file"

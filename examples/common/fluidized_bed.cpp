@@ -13,6 +13,7 @@
 #include <grainflow/analysis/msd.hpp>
 #include <grainflow/analysis/pressure_drop.hpp>
 #include <grainflow/analysis/profiles.hpp>
+#include <grainflow/analysis/species_layers.hpp>
 #include <grainflow/correlations/dimensionless_groups.hpp>
 #include <grainflow/correlations/fluidization.hpp>
 #include <grainflow/correlations/sauter.hpp>
@@ -113,6 +114,8 @@ struct RunAnalysers {
     std::optional<analysis::FluidVelocityFluctuation> fluctuation;
     std::optional<analysis::MidPlane> mid_plane;
     std::optional<analysis::VerticalForceBalance> force_balance;
+    /// Off in a run continued from a checkpoint written before it existed (it has no history).
+    std::optional<analysis::SpeciesLayers> species_layers;
     std::vector<analysis::ContactForcePdf> contact_pdf_at;  ///< one per --pdf-times instant
     std::vector<analysis::DragForcePdf> drag_pdf_at;
     std::vector<double> coordination_times;
@@ -148,6 +151,7 @@ struct RunAnalysers {
         optional("fluid_velocity_fluctuation", self.fluctuation);
         optional("mid_plane", self.mid_plane);
         optional("force_balance", self.force_balance);
+        optional("species_layers", self.species_layers);
         for (auto& a : self.contact_pdf_at) {
             const std::string tag = "contact_force_pdf_" + time_tag(a.params().t_start);
             f(tag, tag, a);
@@ -349,6 +353,23 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
                                                                         .fluid_density = spec.medium.density,
                                                                         .gravity_z = g.z(),
                                                                         .t_start = average_from});
+        // Where each species sits: slabs of half the smallest diameter, as the bed height.
+        bool layers_in_checkpoint = true;
+        if (restart)
+            io::read_checkpoint(spec.restart, [&](io::StateReader& r) {
+                layers_in_checkpoint = r.has("analysis/species_layers/samples");
+            });
+        if (layers_in_checkpoint)
+            an.species_layers.emplace(spec.column, analysis::SpeciesLayers::Params{
+                                                       .species = std::max(small_species, large_species) + 1,
+                                                       .lower_species = large_species,
+                                                       .upper_species = small_species,
+                                                       .slab = p.min_radius(),
+                                                       .threshold = as.bed_threshold,
+                                                       .t_start = average_from});
+        else
+            fmt::print("  species_layers.csv: off in this run (its checkpoint was written before the analyser "
+                       "existed)\n");
         // An instant's PDF is one sample: the window [t, t] (t on the sampling grid, checked with the options).
         for (double t : as.pdf_times) {
             an.contact_pdf_at.emplace_back(
@@ -632,6 +653,17 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
         set_or_undefined(summary, "force_balance_momentum_rate_pa", fb.momentum_rate);
         set_or_undefined(summary, "force_balance_residual_pa", fb.residual);
         summary.set("mid_plane_snapshots", an.mid_plane->snapshots());
+        if (an.species_layers) {  // the layers over the window; layer height = top - bottom
+            const auto m = an.species_layers->mean();
+            set_or_undefined(summary, "species_layers_total_height_mean_m", m.total_height);
+            for (std::size_t s = 0; s < m.top.size(); ++s) {
+                set_or_undefined(summary, fmt::format("species_layers_bottom_mean_m_{}", s), m.bottom[s]);
+                set_or_undefined(summary, fmt::format("species_layers_top_mean_m_{}", s), m.top[s]);
+            }
+            set_or_undefined(summary, "large_layer_height_m", m.top[large_species] - m.bottom[large_species]);
+            set_or_undefined(summary, "small_layer_height_m", m.top[small_species] - m.bottom[small_species]);
+            set_or_undefined(summary, "mixed_zone_height_m", m.mixed_zone);
+        }
         an.write(spec.out);
     }
     pressure.write_csv(spec.out / "pressure_drop.csv");
@@ -684,7 +716,7 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
                spec.out.string(),
                as.enabled ? ", lacey_*.csv, msd.csv, trajectories.csv, coordination_number.csv, contact_force_pdf.csv, "
                             "drag_force_pdf.csv, radial_profile.csv, axial_profile.csv, fluid_velocity_fluctuation.csv, "
-                            "mid_plane.csv"
+                            "mid_plane.csv, species_layers.csv"
                           : "");
     return 0;
 }

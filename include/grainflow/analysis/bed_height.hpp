@@ -14,16 +14,13 @@
 
 namespace grainflow::analysis {
 
-/// Solids fraction of horizontal slabs [z_min + k dz, z_min + (k+1) dz) computed from the
-/// particles: the exact volume of each sphere inside each slab (spherical caps), divided by
-/// area * dz. Writes `bins` values into `out` (resized; reuse it to avoid allocation). The
-/// cross-section average of the grid's solids fraction is the other source of a profile.
-inline void solids_fraction_profile(const particles::ParticleSet& p, double area, double z_min, double z_max,
-                                    std::size_t bins, std::vector<double>& out) {
-    require_positive("cross-section area", area);
+namespace detail {
+/// Adds the volume of every sphere inside each horizontal slab [z_min + k dz, z_min + (k+1) dz)
+/// (spherical caps, exact) to `slab_volume(i, k)`, for particle i and slab k < bins.
+template <class Add>
+void add_slab_volumes(const particles::ParticleSet& p, double z_min, double z_max, std::size_t bins, Add&& slab_volume) {
     if (!(z_max > z_min) || bins == 0)
         grainflow::detail::fail("solids fraction profile: range [{}, {}] m with {} bins is empty", z_min, z_max, bins);
-    out.assign(bins, 0.0);
     const double dz = (z_max - z_min) / static_cast<double>(bins);
     // Volume of the sphere (radius r, centre zc) below height z.
     auto below = [](double z, double zc, double r) {
@@ -38,9 +35,36 @@ inline void solids_fraction_profile(const particles::ParticleSet& p, double area
         const auto k1 = std::min(static_cast<std::size_t>((b - z_min) / dz), bins - 1);
         for (std::size_t k = k0; k <= k1 && k < bins; ++k) {
             const double lo = z_min + static_cast<double>(k) * dz;
-            out[k] += below(lo + dz, zc, r) - below(lo, zc, r);
+            slab_volume(i, k, below(lo + dz, zc, r) - below(lo, zc, r));
         }
     }
+}
+}  // namespace detail
+
+/// Solids fraction of horizontal slabs [z_min + k dz, z_min + (k+1) dz) computed from the
+/// particles: the exact volume of each sphere inside each slab (spherical caps), divided by
+/// area * dz. Writes `bins` values into `out` (resized; reuse it to avoid allocation). The
+/// cross-section average of the grid's solids fraction is the other source of a profile.
+inline void solids_fraction_profile(const particles::ParticleSet& p, double area, double z_min, double z_max,
+                                    std::size_t bins, std::vector<double>& out) {
+    require_positive("cross-section area", area);
+    out.assign(bins, 0.0);
+    detail::add_slab_volumes(p, z_min, z_max, bins, [&](std::size_t, std::size_t k, double v) { out[k] += v; });
+    const double dz = (z_max - z_min) / static_cast<double>(bins);
+    for (double& v : out) v /= area * dz;
+}
+
+/// The same per species: `out[s * bins + k]` is the solids fraction of species s in slab k, for
+/// species 0 .. species - 1 (particles of other species are left out).
+inline void solids_fraction_profiles_by_species(const particles::ParticleSet& p, double area, double z_min,
+                                                double z_max, std::size_t bins, std::uint32_t species,
+                                                std::vector<double>& out) {
+    require_positive("cross-section area", area);
+    out.assign(static_cast<std::size_t>(species) * bins, 0.0);
+    detail::add_slab_volumes(p, z_min, z_max, bins, [&](std::size_t i, std::size_t k, double v) {
+        if (p.species[i] < species) out[p.species[i] * bins + k] += v;
+    });
+    const double dz = (z_max - z_min) / static_cast<double>(bins);
     for (double& v : out) v /= area * dz;
 }
 

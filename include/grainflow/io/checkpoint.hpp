@@ -108,6 +108,18 @@ public:
         get(g ? *g : root_, leaf, x, name);
     }
 
+    /// Whether the checkpoint holds `name` (a path from its root): a program that gained a piece of
+    /// state after a checkpoint was written asks before it visits it.
+    bool has(std::string_view name) const {
+        try {
+            const auto [g, leaf] = detail::split_path(root_, name, false);
+            const h5::Group& at = g ? *g : root_;
+            return at.exists(leaf) || at.has_attribute(leaf);
+        } catch (const error&) {
+            return false;
+        }
+    }
+
 private:
     std::pair<std::optional<h5::Group>, std::string> open(std::string_view name) const {
         try {
