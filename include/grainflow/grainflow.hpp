@@ -45,6 +45,7 @@
 #include <grainflow/analysis/pressure_drop.hpp>
 #include <grainflow/analysis/force_pdf.hpp>
 #include <grainflow/analysis/force_balance.hpp>
+#include <grainflow/analysis/species_layers.hpp>
 #include <grainflow/concepts/linear_solver.hpp>
 #include <grainflow/concepts/fluid_solver.hpp>
 #include <grainflow/fluid/grid.hpp>
@@ -63,3 +64,7 @@
 // Analysers of the fluid fields (they need the grid)
 #include <grainflow/analysis/mid_plane.hpp>
 #include <grainflow/analysis/fluid_fluctuation.hpp>
+// The coupled model and its run loop
+#include <grainflow/coupling/cfd_dem.hpp>
+#include <grainflow/coupling/health.hpp>
+#include <grainflow/coupling/run.hpp>
