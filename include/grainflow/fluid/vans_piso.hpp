@@ -87,6 +87,11 @@ struct PisoSettings {
 /// div(af tau) explicit (PisoSettings::full_viscous_stress), no-slip on the cut wall through a wall
 /// conductance. The coupling writes fields().void_fraction, exchange_coefficient and
 /// exchange_source, then calls step(dt). See docs (fluid theory) for the discretisation.
+///
+/// The solver holds no pointer into itself: it can be moved and copied when its pressure solver
+/// can (Multigrid can; EigenCG, holding Eigen's solver by pointer, cannot). A moved or copied
+/// solver steps bit for bit as the original would (its pressure solver is set up afresh at every
+/// step).
 template <concepts::LinearSolver PressureSolver = solvers::Multigrid>
 class VansPiso {
 public:
@@ -352,7 +357,7 @@ public:
     /// last step. Zero off the unknown nodes, on the outlet nodes, and with full_viscous_stress off.
     void explicit_viscous_source(int axis, std::vector<double>& out) const {
         const auto& c = comp_[axis];
-        const CutLattice& L = *c.lattice;
+        const CutLattice& L = lattice(axis);
         const double vol = grid_.cell_volume();
         out.assign(c.stress.size(), 0.0);
         for (int k = 0; k < c.nz; ++k)
@@ -378,7 +383,6 @@ private:
     /// One velocity component with its staggered lattice of nodes (faces of the cells).
     struct Component {
         int nx = 0, ny = 0, nz = 0;
-        const CutLattice* lattice = nullptr;
         std::vector<std::uint8_t> state;
         std::vector<double> face_open;  ///< open fraction of the pressure face the node sits on (2-D)
         std::vector<double> ap, b, aw, ae, as, an, ab, at;
@@ -415,13 +419,17 @@ private:
     bool warned_ = false;
 
     const std::vector<double>& flux_of(int d) const { return f_.flux(d); }
+    /// The 2-D lattice of component d's nodes: looked up in the grid, not kept as a pointer into
+    /// it, so that the solver can be moved and copied.
+    const CutLattice& lattice(int d) const {
+        return d == 0 ? grid_.x_volumes() : d == 1 ? grid_.y_volumes() : grid_.cell_lattice();
+    }
 
     void init_component(int d) {
         auto& c = comp_[d];
         c.nx = grid_.nx() + (d == 0);
         c.ny = grid_.ny() + (d == 1);
         c.nz = grid_.nz() + (d == 2);
-        c.lattice = d == 0 ? &grid_.x_volumes() : d == 1 ? &grid_.y_volumes() : &grid_.cell_lattice();
         const auto n = static_cast<std::size_t>(c.nx) * c.ny * c.nz;
         c.state.assign(n, inactive);
         c.face_open.assign(static_cast<std::size_t>(c.nx) * c.ny, 0.0);
@@ -432,7 +440,7 @@ private:
             for (int i = 0; i < c.nx; ++i) c.face_open[i + static_cast<std::size_t>(c.nx) * j] = grid_.face_fraction(d, i, j);
         // Diffusion geometry. Nodes sit at the centroids of their open areas, so a lateral distance
         // is the centroid separation along the axis (a cut cell is shorter than h).
-        const CutLattice& L = *c.lattice;
+        const CutLattice& L = lattice(d);
         const double h[3] = {grid_.dx(), grid_.dy(), grid_.dz()};
         const double area[3] = {h[1] * h[2], h[0] * h[2], h[0] * h[1]};
         c.geo.assign(static_cast<std::size_t>(6) * c.nx * c.ny, 0.0);
@@ -645,7 +653,7 @@ private:
     /// nodes (half volumes, zero-gradient outflow) get no explicit source.
     void explicit_stress(int d) {
         auto& c = comp_[d];
-        const CutLattice& L = *c.lattice;
+        const CutLattice& L = lattice(d);
         const double inv_hd = 1.0 / grid_.spacing(d);
         const double mu = fluid_.viscosity;
         const int gnz = grid_.nz();
@@ -713,7 +721,7 @@ private:
     /// Momentum coefficients of component d (without the pressure force).
     void assemble(int d, double dt) {
         auto& c = comp_[d];
-        const CutLattice& L = *c.lattice;
+        const CutLattice& L = lattice(d);
         const double h[3] = {grid_.dx(), grid_.dy(), grid_.dz()};
         const double vol = h[0] * h[1] * h[2];
         const double rho = fluid_.density, mu = fluid_.viscosity;
