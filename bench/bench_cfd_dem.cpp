@@ -49,7 +49,6 @@ int main(int argc, char** argv) {
             throw error("give exactly one of --packing FILE.csv (settle_bed writes one) and --restart FILE.h5 (water_bed "
                         "or air_bed write checkpoint.h5)");
         const int threads = static_cast<int>(opt.integer("threads"));
-        programs::set_threads(threads);
 
         programs::BedModelSpec spec;
         particles::ParticleSet bed;

@@ -50,8 +50,7 @@ int main(int argc, char** argv) {
         const particles::SpeciesTable species = programs::species_of(packing, material);
         dem::DemSettings s;
         s.time_step = opt.real("dt");
-        s.threads = static_cast<int>(opt.integer("threads"));
-        programs::set_threads(opt.integer("threads"));
+        s.execution.threads = static_cast<int>(opt.integer("threads"));
         s.skin = opt.real("skin");
         dem::DemSolver<> dem(std::move(packing), species, column, s);
         if (!restart.empty()) {

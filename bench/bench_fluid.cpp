@@ -15,7 +15,6 @@
 #include <chrono>
 #include <cmath>
 #include <fmt/core.h>
-#include <omp.h>
 #include <vector>
 
 using namespace grainflow;
@@ -101,12 +100,12 @@ int main(int argc, char** argv) {
         fluid::solvers::MultigridSettings mgs;
         mgs.pre_smooth = mgs.post_smooth = static_cast<int>(opt.integer("mg-smooth"));
         mgs.coarse_scale = opt.real("mg-coarse-scale");
-        omp_set_num_threads(static_cast<int>(opt.integer("threads")));
         const auto& c = opt.int_list("cells");
         const auto column = geometry::Column::cylinder(0.14, 0.45);
         fluid::Grid grid(column, {static_cast<int>(c[0]), static_cast<int>(c[1]), static_cast<int>(c[2])});
         const fluid::FluidProperties water{.density = 1000.0, .viscosity = 1e-3};
-        const fluid::PisoSettings piso{.inlet_velocity = opt.real("us")};
+        const ExecutionContext execution{static_cast<int>(opt.integer("threads"))};
+        const fluid::PisoSettings piso{.inlet_velocity = opt.real("us"), .execution = execution};
         const double dt = opt.real("dt");
         fmt::print("bench_fluid: {} ; {} x {} x {} cells, {} open; water, Us {} m/s, dt {} s, {} thread(s)\n",
                    column.describe(), grid.nx(), grid.ny(), grid.nz(), grid.open_cell_count(), opt.real("us"), dt,
@@ -135,6 +134,7 @@ int main(int argc, char** argv) {
             const fluid::SolveControl ctl{piso.pressure_tolerance, st.reference_velocity * grid.face_area(2), 5000};
             std::vector<double> x(b.size(), 0.0);
             fluid::solvers::Multigrid m(mgs);
+            m.set_execution(execution);
             auto t0 = Clock::now();
             m.setup(a);
             const double m_setup = seconds_since(t0);
@@ -143,6 +143,7 @@ int main(int argc, char** argv) {
             const double m_solve = seconds_since(t0);
             std::fill(x.begin(), x.end(), 0.0);
             fluid::solvers::EigenCG e;
+            e.set_execution(execution);
             t0 = Clock::now();
             e.setup(a);
             const double e_setup = seconds_since(t0);

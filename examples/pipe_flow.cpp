@@ -8,7 +8,6 @@
 #include <cmath>
 #include <filesystem>
 #include <fmt/core.h>
-#include <omp.h>
 
 using namespace grainflow;
 
@@ -29,14 +28,14 @@ int main(int argc, char** argv) {
         opt.add_int("threads", 0, "OpenMP threads (0: all cores)", {.min = 0, .max = 1024});
         opt.add_string("out", "results/pipe_flow", "output directory");
         if (!opt.parse(argc, argv)) return 0;
-        if (opt.integer("threads") > 0) omp_set_num_threads(static_cast<int>(opt.integer("threads")));
 
         const double d = opt.real("column-diameter"), h = opt.real("column-height"), us = opt.real("us");
         const double rho = opt.real("rho"), mu = opt.real("mu");
         const auto& c = opt.int_list("cells");
         const auto column = geometry::Column::cylinder(d, h);
         fluid::Grid grid(column, {static_cast<int>(c[0]), static_cast<int>(c[1]), static_cast<int>(c[2])});
-        fluid::VansPiso<> fl(grid, {.density = rho, .viscosity = mu}, {.inlet_velocity = us});
+        fluid::VansPiso<> fl(grid, {.density = rho, .viscosity = mu},
+                             {.inlet_velocity = us, .execution = {static_cast<int>(opt.integer("threads"))}});
         const double hmin = std::min({grid.dx(), grid.dy(), grid.dz()});
         const double dt = opt.real("dt") > 0.0 ? opt.real("dt") : 0.25 * hmin / (2.0 * us);
         const double re = rho * us * d / mu;

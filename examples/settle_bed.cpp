@@ -31,7 +31,6 @@ int main(int argc, char** argv) {
         dem::LayeredBedSpec spec = programs::bed_spec_from(opt);
         spec.time_step = opt.real("dt");
         spec.threads = static_cast<int>(opt.integer("threads"));
-        programs::set_threads(opt.integer("threads"));
         spec.kinetic_energy_threshold = opt.real("kinetic-energy-threshold");
         spec.max_settle_time = opt.real("max-time");
         const std::filesystem::path out = opt.text("out");

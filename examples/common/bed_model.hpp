@@ -32,7 +32,7 @@ struct BedModelSpec {
     /// (CouplingSettings::max_courant).
     double max_courant = 0.5;
     int coupling_interval = 40;
-    int threads = 0;  ///< 0: all
+    int threads = 0;  ///< of the DEM, the mapping and the fluid alike (one ExecutionContext); 0: all
 };
 
 /// One species table entry per species of `bed`, all of `material` (the study's beads differ
@@ -58,9 +58,10 @@ template <class Drag, class Scheme>
 BedModel<Drag, Scheme> make_bed_model(const BedModelSpec& spec, particles::ParticleSet bed, Drag drag = {},
                                       Scheme scheme = {}) {
     auto species = species_of(bed, spec.material);
+    const ExecutionContext execution{spec.threads};
     dem::DemSettings ds;
     ds.time_step = spec.dt_dem;
-    ds.threads = spec.threads;
+    ds.execution = execution;
     dem::DemSolver<> dem(std::move(bed), std::move(species), spec.column, ds);
     coupling::CouplingSettings cs;
     cs.superficial_velocity = spec.us;
@@ -72,8 +73,10 @@ BedModel<Drag, Scheme> make_bed_model(const BedModelSpec& spec, particles::Parti
     fluid::PisoSettings piso;
     piso.courant_warning = std::max(piso.courant_warning, 1.2 * spec.max_courant);
     piso.courant_limit = courant_stop_for(spec.max_courant);
-    return BedModel<Drag, Scheme>(std::move(dem), fluid::Grid(spec.column, spec.cells), spec.medium, cs, piso, drag,
-                                  scheme);
+    piso.execution = execution;
+    return BedModel<Drag, Scheme>(std::move(dem),
+                                  fluid::make_vans_piso(fluid::Grid(spec.column, spec.cells), spec.medium, piso),
+                                  spec.medium, cs, drag, scheme);
 }
 
 /// Wall time of a run outside the model's own step: analysers, health checks, output.

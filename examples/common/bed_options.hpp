@@ -5,9 +5,6 @@
 #include <grainflow/dem/packing.hpp>
 #include <grainflow/geometry/column.hpp>
 #include <string>
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 namespace grainflow::programs {
 
@@ -69,15 +66,6 @@ inline geometry::Column column_from(const app::Options& opt) {
         return geometry::Column::box(l[0], l[1], l[2]);
     }
     detail::fail("--column {}: the shape must be 'cylinder' or 'box:LX,LY,LZ'", shape);
-}
-
-/// Applies --threads to every OpenMP loop of the run (DEM, mapping, fluid); 0 keeps the default.
-inline void set_threads(std::int64_t threads) {
-#ifdef _OPENMP
-    if (threads > 0) omp_set_num_threads(static_cast<int>(threads));
-#else
-    (void)threads;
-#endif
 }
 
 inline dem::LayeredBedSpec bed_spec_from(const app::Options& opt) {

@@ -1,6 +1,7 @@
 #pragma once
 // Umbrella header: the whole library except HDF5 output (include <grainflow/io.hpp> for that).
 #include <grainflow/core/error.hpp>
+#include <grainflow/core/execution.hpp>
 #include <grainflow/core/random.hpp>
 #include <grainflow/core/types.hpp>
 #include <grainflow/geometry/column.hpp>
@@ -49,6 +50,7 @@
 #include <grainflow/concepts/fluid_solver.hpp>
 #include <grainflow/fluid/grid.hpp>
 #include <grainflow/fluid/fields.hpp>
+#include <grainflow/fluid/coupling_sources.hpp>
 #include <grainflow/fluid/step_stats.hpp>
 #include <grainflow/fluid/linear_solver/stencil.hpp>
 #include <grainflow/fluid/linear_solver/multigrid.hpp>

@@ -40,8 +40,11 @@ static_assert(!composes<ThrowingDrag, coupling::void_fraction::Divided>);
 static_assert(!composes<NamelessDrag, coupling::void_fraction::Divided>);
 static_assert(!composes<coupling::void_fraction::Divided, coupling::void_fraction::Divided>);  // slots swapped
 static_assert(!composes<coupling::drag::DiFelice, coupling::drag::DiFelice>);
-static_assert(std::is_constructible_v<cpl_test::Model<coupling::drag::DiFelice>,
-                                      dem::DemSolver<>, fluid::Grid, media::Fluid, coupling::CouplingSettings>);
+static_assert(std::is_constructible_v<cpl_test::Model<coupling::drag::DiFelice>, dem::DemSolver<>, fluid::VansPiso<>,
+                                      media::Fluid, coupling::CouplingSettings>);
+// The fluid is built outside: a grid alone is no longer a fluid.
+static_assert(!std::is_constructible_v<cpl_test::Model<coupling::drag::DiFelice>, dem::DemSolver<>, fluid::Grid,
+                                       media::Fluid, coupling::CouplingSettings>);
 
 // ---- the library ---------------------------------------------------------------------------
 namespace {
@@ -51,7 +54,7 @@ cpl_test::Model<coupling::drag::DiFelice> model_with(coupling::CouplingSettings 
     p.add(x, 1.5e-3, 2230.0, 0);
     auto species = cpl_test::one_species(p);
     dem::DemSolver<> dem(std::move(p), species, col, {});
-    return {std::move(dem), fluid::Grid(col, {6, 6, 20}), media::water(), cs};
+    return {std::move(dem), fluid::make_vans_piso(fluid::Grid(col, {6, 6, 20}), media::water()), media::water(), cs};
 }
 }  // namespace
 

@@ -50,10 +50,12 @@ void check_exchange(const char* name) {
     auto species = cpl_test::one_species(p);
     dem::DemSettings ds;
     ds.time_step = 2e-5;
-    ds.threads = 1;
+    ds.execution.threads = 1;
     dem::DemSolver<> dem(std::move(p), species, col, ds);
     // Cells 3.75 mm, about one large diameter: particles straddle cells and cut cells.
-    Model<Drag, Scheme> model(std::move(dem), fluid::Grid(col, {8, 8, 21}), media::water(), {0.05, 10});
+    const fluid::PisoSettings piso{.execution = ds.execution};
+    Model<Drag, Scheme> model(std::move(dem), fluid::make_vans_piso(fluid::Grid(col, {8, 8, 21}), media::water(), piso),
+                              media::water(), {0.05, 10});
     for (int s = 0; s < 3; ++s) {
         model.step();
         const auto& x = model.exchange();
@@ -93,10 +95,11 @@ FixedBedResult fixed_bed(double us) {
     auto species = cpl_test::one_species(p);
     dem::DemSettings ds;
     ds.time_step = 2e-5;
-    ds.threads = 1;
+    ds.execution.threads = 1;
     dem::DemSolver<> dem(std::move(p), species, col, ds);
     const media::Fluid water = media::water();
-    Model<Drag> model(std::move(dem), fluid::Grid(col, {6, 6, 24}), water, {us, 10});
+    const fluid::PisoSettings piso{.execution = ds.execution};
+    Model<Drag> model(std::move(dem), fluid::make_vans_piso(fluid::Grid(col, {6, 6, 24}), water, piso), water, {us, 10});
     cpl_test::Freezer freeze(model.particles());
     // The drag relaxation time af rho / K in the bed is a few ms, the viscous time of the
     // freeboard (5 mm cells) tens of ms: 0.2 s is steady.
@@ -170,10 +173,11 @@ void check_exchange_at_cell_centres(const char* name) {
     auto species = cpl_test::one_species(p);
     dem::DemSettings ds;
     ds.time_step = 2e-5;
-    ds.threads = 1;
+    ds.execution.threads = 1;
     ds.gravity = Vec3::Zero();
     dem::DemSolver<> dem(std::move(p), species, col, ds);
-    Model<Drag, Scheme> model(std::move(dem), grid, media::water(), {0.02, 10});
+    Model<Drag, Scheme> model(std::move(dem), fluid::make_vans_piso(grid, media::water(), {.execution = ds.execution}),
+                              media::water(), {0.02, 10});
     cpl_test::Freezer freeze(model.particles());
     double worst = 0.0;
     for (int s = 0; s < 20; ++s) {

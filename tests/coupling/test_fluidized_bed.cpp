@@ -25,10 +25,11 @@ void check_fluidized(const char* name) {
     auto species = cpl_test::one_species(p);
     dem::DemSettings ds;
     ds.time_step = 2e-5;  // 0.16 of the Rayleigh limit; the Hertz contact time is 23 steps
-    ds.threads = 1;
+    ds.execution.threads = 1;
     dem::DemSolver<> dem(std::move(p), species, col, ds);
     // dt_CFD = 2e-4 s as the reference study; 5 mm cells (1.25-1.7 diameters, as its medium grid).
-    Model<Drag> model(std::move(dem), fluid::Grid(col, {6, 6, 24}), water, {us, 10});
+    const fluid::PisoSettings piso{.execution = ds.execution};
+    Model<Drag> model(std::move(dem), fluid::make_vans_piso(fluid::Grid(col, {6, 6, 24}), water, piso), water, {us, 10});
     const auto& f = model.fluid();
     const double dz = f.grid().dz();
     double sum = 0.0, sum2 = 0.0, courant = 0.0, wall_sum = 0.0, fluid_sum = 0.0, dpart_sum = 0.0, dfluid_sum = 0.0, outlet_sum = 0.0;

@@ -16,9 +16,11 @@ HealthModel make_model(double dt = 5e-6) {
     auto species = cpl_test::one_species(bed);
     dem::DemSettings ds;
     ds.time_step = dt;
-    ds.threads = 1;
+    ds.execution.threads = 1;
     dem::DemSolver<> dem(std::move(bed), std::move(species), box_column, ds);
-    HealthModel m(std::move(dem), fluid::Grid(box_column, {8, 8, 32}), media::water(), {.superficial_velocity = 0.05});
+    const fluid::PisoSettings piso{.execution = ds.execution};
+    HealthModel m(std::move(dem), fluid::make_vans_piso(fluid::Grid(box_column, {8, 8, 32}), media::water(), piso),
+                  media::water(), {.superficial_velocity = 0.05});
     m.step();
     return m;
 }

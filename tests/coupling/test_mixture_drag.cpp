@@ -58,10 +58,12 @@ Model<Drag> moving_model(double r_small, double r_large) {
     auto species = cpl_test::one_species(p);
     dem::DemSettings ds;
     ds.time_step = 2e-5;
-    ds.threads = 1;
+    ds.execution.threads = 1;
     dem::DemSolver<> dem(std::move(p), species, col, ds);
     // 3.75 mm cells: particles straddle cells, cells hold a few particles of both sizes.
-    return Model<Drag>(std::move(dem), fluid::Grid(col, {8, 8, 16}), media::water(), {0.05, 10});
+    const fluid::PisoSettings piso{.execution = ds.execution};
+    return Model<Drag>(std::move(dem), fluid::make_vans_piso(fluid::Grid(col, {8, 8, 16}), media::water(), piso),
+                       media::water(), {0.05, 10});
 }
 
 }  // namespace
@@ -154,7 +156,7 @@ const particles::ParticleSet& mixed_box_bed() {
         auto species = cpl_test::one_species(p);
         dem::DemSettings ds;
         ds.time_step = 2e-5;
-        ds.threads = 1;
+        ds.execution.threads = 1;
         dem::DemSolver<> dem(std::move(p), species, col, ds);
         const auto t0 = std::chrono::steady_clock::now();
         const dem::BedReport rep = dem::settle(dem, 1e-10, 3.0, 0.01);
@@ -199,10 +201,11 @@ BinaryBedResult binary_fixed_bed(double us) {
     auto species = cpl_test::one_species(p);
     dem::DemSettings ds;
     ds.time_step = 5e-5;
-    ds.threads = 1;
+    ds.execution.threads = 1;
     dem::DemSolver<> dem(std::move(p), species, col, ds);
     const media::Fluid water = media::water();
-    Model<Drag> model(std::move(dem), fluid::Grid(col, {6, 6, 16}), water, {us, 4});
+    const fluid::PisoSettings piso{.execution = ds.execution};
+    Model<Drag> model(std::move(dem), fluid::make_vans_piso(fluid::Grid(col, {6, 6, 16}), water, piso), water, {us, 4});
     cpl_test::Freezer freeze(model.particles());
     // Steady by 0.1 s: the pressure drop changes by 0.15 % from 0.1 s to 0.2 s (measured).
     while (model.time() < 0.1 - 1e-12) {

@@ -33,10 +33,12 @@ RestartModel make_model() {
     dem::DemSettings ds;
     ds.time_step = 5e-6;
     ds.skin = 5e-5;
-    ds.threads = 2;
+    ds.execution.threads = 2;
     auto species = cpl_test::one_species(bed);
     dem::DemSolver<> dem(std::move(bed), std::move(species), column, ds);
-    return RestartModel(std::move(dem), fluid::Grid(column, {8, 8, 32}), media::water(), {.superficial_velocity = 0.08});
+    const fluid::PisoSettings piso{.execution = ds.execution};
+    return RestartModel(std::move(dem), fluid::make_vans_piso(fluid::Grid(column, {8, 8, 32}), media::water(), piso),
+                        media::water(), {.superficial_velocity = 0.08});
 }
 
 template <class T, class A>
@@ -149,7 +151,8 @@ TEST_CASE("restart: a checkpoint of another grid or a file that is not a checkpo
     const auto column = geometry::Column::box(0.03, 0.03, 0.12);
     particles::ParticleSet bed = cpl_test::settled_box_bed();
     dem::DemSolver<> dem(bed, cpl_test::one_species(bed), column, {});
-    RestartModel other(std::move(dem), fluid::Grid(column, {6, 6, 24}), media::water(), {.superficial_velocity = 0.08});
+    RestartModel other(std::move(dem), fluid::make_vans_piso(fluid::Grid(column, {6, 6, 24}), media::water()),
+                       media::water(), {.superficial_velocity = 0.08});
     REQUIRE_THROWS_WITH(load(other, dir / "checkpoint.h5"), Catch::Contains("another grid"));
 
     { std::ofstream(dir / "not_a_checkpoint.h5") << "x,y,z\n"; }
@@ -166,7 +169,8 @@ TEST_CASE("inlet ramp: Us rises linearly over the ramp time, then holds; the inl
     coupling::CouplingSettings cs;
     cs.superficial_velocity = 0.08;
     cs.inlet_ramp_time = 0.001;  // 5 coupling steps of 2e-4 s
-    RestartModel m(std::move(dem), fluid::Grid(column, {8, 8, 32}), media::water(), cs);
+    RestartModel m(std::move(dem), fluid::make_vans_piso(fluid::Grid(column, {8, 8, 32}), media::water()),
+                   media::water(), cs);
     CHECK(m.inlet_velocity_at(0.0) == 0.0);
     CHECK(m.inlet_velocity_at(0.0005) == Approx(0.04));
     CHECK(m.inlet_velocity_at(0.002) == 0.08);

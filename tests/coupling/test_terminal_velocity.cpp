@@ -43,13 +43,15 @@ Fall drop(const media::Fluid& medium, int nz, double t_end, double dt_dem, int n
     p.add({0.0, 0.0, h - 0.5 * cell}, 0.5 * d, rho_p, 0);
     dem::DemSettings ds;
     ds.time_step = dt_dem;
-    ds.threads = 1;
+    ds.execution.threads = 1;
     // One particle: a wide skin keeps the neighbour grid small and its rebuilds rare.
     ds.skin = 0.02;
     auto species = cpl_test::one_species(p);
     dem::DemSolver<> dem(std::move(p), species, column, ds);
     REQUIRE(dt_dem < 0.5 * dem.rayleigh_time_step());
-    Model<Drag> model(std::move(dem), fluid::Grid(column, {3, 3, nz}), medium, {0.0, nc});
+    const fluid::PisoSettings piso{.execution = ds.execution};
+    Model<Drag> model(std::move(dem), fluid::make_vans_piso(fluid::Grid(column, {3, 3, nz}), medium, piso), medium,
+                      {0.0, nc});
     Fall f;
     f.af_cell = 1.0 - sphere_volume(0.5 * d) / (cell * cell * cell);
     f.mass = model.particles().mass[0];

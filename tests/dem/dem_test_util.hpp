@@ -16,7 +16,7 @@ inline dem::DemSettings settings(double dt, Vec3 gravity = Vec3::Zero()) {
     dem::DemSettings s;
     s.time_step = dt;
     s.gravity = gravity;
-    s.threads = 1;
+    s.execution.threads = 1;
     return s;
 }
 

@@ -390,7 +390,7 @@ TEST_CASE("a sphere with more neighbours than a force batch holds feels every on
     }
     for (int threads : {1, 2}) {
         auto s = settings(1e-7);
-        s.threads = threads;
+        s.execution.threads = threads;
         s.sort_every = 0;
         const auto species = glass_species(0.6, 0.3);
         dem::DemSolver<> dem(p, species, geometry::Column::box(0.1, 0.1, 0.1), s);
@@ -420,7 +420,7 @@ TEST_CASE("a force set on the particles between runs drives the next run's first
     p.add(Vec3(0.02, 0.0, 0.05), 1e-3, 2500, 0);
     for (int threads : {1, 2}) {
         auto s = settings(1e-6);
-        s.threads = threads;
+        s.execution.threads = threads;
         dem::DemSolver<> dem(p, glass_species(0.6), geometry::Column::box(0.1, 0.1, 0.1), s);
         auto& q = dem.particles();
         const Vec3 set_force(2e-3, -1e-3, 4e-3), set_torque(1e-9, 2e-9, -3e-9), held(-1e-3, 0.5e-3, 1e-3);

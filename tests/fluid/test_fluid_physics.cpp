@@ -3,7 +3,11 @@
 #include <grainflow/concepts/linear_solver.hpp>
 #include <grainflow/fluid/linear_solver/eigen_cg.hpp>
 #include <grainflow/fluid/vans_piso.hpp>
+#include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <span>
+#include <type_traits>
 #include <vector>
 
 using namespace grainflow;
@@ -18,30 +22,38 @@ static_assert(!concepts::FluidSolver<fluid::Grid>);
 namespace {
 // The smallest fluid solver the coupling accepts: every call CfdDem makes, and no more. Each
 // variant below lacks one of them and must be refused, so the concept names all of them.
-template <bool Inlet, bool Stats, bool Cells>
+template <bool Sources, bool Stats, bool Cells>
 struct StubFluid {
     fluid::Grid g{geometry::Column::box(0.01, 0.01, 0.01), {3, 3, 3}};
     fluid::FluidFields f;
     fluid::StepStats s;
+    fluid::FluidProperties props;
     const fluid::Grid& grid() const { return g; }
-    fluid::FluidFields& fields() { return f; }
-    void set_inlet_velocity(double) requires Inlet {}
-    const fluid::StepStats& step(double) { return s; }
+    const fluid::FluidProperties& fluid() const { return props; }
+    ExecutionContext execution() const { return {1}; }
+    void set_void_fraction_baseline(std::span<const double>) {}
+    const fluid::StepStats& step(double, const fluid::CouplingSources&) requires Sources { return s; }
+    const fluid::StepStats& step(double) requires(!Sources) { return s; }  // sources written into its fields
     const fluid::StepStats& last_stats() const requires Stats { return s; }
-    void mark_void_fraction_baseline() {}
-    void after_restore() {}
-    double time() const { return 0.0; }
+    const fluid::FluidFields& fields() const { return f; }
     void cell_velocities(std::vector<Vec3>&) const requires Cells {}
     void cell_pressure_gradients(std::vector<Vec3>&) const requires Cells {}
     Vec3 velocity_at(const Vec3&) const { return Vec3::Zero(); }
     Vec3 pressure_gradient_at(const Vec3&) const { return Vec3::Zero(); }
-    double mean_pressure_at(double) const { return 0.0; }
+    template <class V>
+    void visit_state(V&&) {}
+    void after_restore() {}
 };
 }  // namespace
 static_assert(concepts::FluidSolver<StubFluid<true, true, true>>);
-static_assert(!concepts::FluidSolver<StubFluid<false, true, true>>);  // no inlet velocity to ramp
+static_assert(!concepts::FluidSolver<StubFluid<false, true, true>>);  // no step that takes the coupling sources
 static_assert(!concepts::FluidSolver<StubFluid<true, false, true>>);  // no Courant number for the sub-steps
 static_assert(!concepts::FluidSolver<StubFluid<true, true, false>>);  // no cell fields for the particles
+// A coupled model takes its solver by value: the solver moves (and, with the multigrid, copies).
+static_assert(std::is_nothrow_move_constructible_v<fluid::VansPiso<>>);
+static_assert(std::is_copy_constructible_v<fluid::VansPiso<>>);
+static_assert(std::is_move_constructible_v<fluid::VansPiso<fluid::solvers::EigenCG>>);
+static_assert(!std::is_copy_constructible_v<fluid::VansPiso<fluid::solvers::EigenCG>>);
 
 TEST_CASE("cut cells: the open volume of the cylinder grid is pi D^2/4 H, box grids are all open") {
     auto col = geometry::Column::cylinder(0.14, 0.45);
@@ -241,4 +253,98 @@ TEST_CASE("bad fluid input gets a clear error") {
     fluid::VansPiso<> fast(g, {}, {.inlet_velocity = 1.0});
     fast.set_plug_flow();
     CHECK_THROWS_AS(fast.step(0.1), run_error);
+}
+
+TEST_CASE("a moved or copied solver steps bit for bit as one built in place; the coupling sources give the bits "
+          "of the field writes they replace") {
+    auto col = geometry::Column::cylinder(0.06, 0.12);
+    const fluid::Grid g(col, {32, 32, 32});  // above the solver's 30,000 cells for its OpenMP loops
+    const auto nc = static_cast<std::size_t>(g.size());
+    const double us = 0.02, dt = 2e-3;
+    // Sources that change every step, as a bed's do: af, its rate, K and S.
+    std::vector<double> af(nc), rate(nc), k(nc);
+    std::vector<Vec3> src(nc);
+    auto sources_at = [&](double t) {
+        for (std::size_t c = 0; c < nc; ++c) {
+            const Vec3 x = g.cell_centre(static_cast<Index>(c));
+            const double phase = 2 * pi * x.z() / 0.12 + 40.0 * t, lateral = std::cos(pi * x.x() / 0.06);
+            af[c] = 0.65 + 0.2 * std::sin(phase) * lateral + 0.1 * std::sin(pi * x.y() / 0.06);
+            rate[c] = 0.2 * 40.0 * std::cos(phase) * lateral;
+            k[c] = 5e4 * (1 - af[c]);
+            src[c] = k[c] * Vec3(0.0, 0.001, 0.01 * std::sin(50.0 * t));
+        }
+        return fluid::CouplingSources{af, rate, k, src, us};
+    };
+    const fluid::FluidProperties water{.density = 1000.0, .viscosity = 1e-3};
+    const fluid::PisoSettings piso{.execution = {2}};
+    auto start = [&](fluid::VansPiso<>& s) {
+        s.set_void_fraction_baseline(sources_at(0.0).void_fraction);
+        s.set_inlet_velocity(us);
+        s.set_plug_flow();
+    };
+    auto same = [](const auto& a, const auto& b) {
+        return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0;
+    };
+    auto same_state = [&](const fluid::VansPiso<>& a, const fluid::VansPiso<>& b) {
+        const auto &fa = a.fields(), &fb = b.fields();
+        return same(fa.u, fb.u) && same(fa.v, fb.v) && same(fa.w, fb.w) && same(fa.pressure, fb.pressure) &&
+               same(fa.flux_z, fb.flux_z) && same(fa.void_fraction_old, fb.void_fraction_old) &&
+               same(fa.exchange_source, fb.exchange_source) &&
+               a.last_stats().pressure_iterations == b.last_stats().pressure_iterations &&
+               a.last_stats().max_divergence == b.last_stats().max_divergence;
+    };
+
+    fluid::VansPiso<> in_place(g, water, piso);
+    start(in_place);
+    REQUIRE(in_place.execution().threads == 2);
+    fluid::VansPiso<> early(g, water, piso);
+    start(early);
+    fluid::VansPiso<> moved(std::move(early));  // moved after construction
+    fluid::VansPiso<> copied(in_place);         // a copy of the solver before its first step
+    fluid::VansPiso<> late(g, water, piso);     // stepped, then moved mid-run by assignment
+    start(late);
+    fluid::VansPiso<> assigned(fluid::Grid(col, {8, 8, 8}), water, piso);
+    // The field writes the sources replace: af, K and S into the fields, af_old = af - dt * rate.
+    fluid::VansPiso<> by_fields(g, water, piso);
+    start(by_fields);
+    for (int n = 0; n < 6; ++n) {
+        const auto s = sources_at((n + 1) * dt);
+        in_place.step(dt, s);
+        moved.step(dt, s);
+        copied.step(dt, s);
+        if (n < 2) late.step(dt, s);
+        if (n == 2) assigned = std::move(late);
+        if (n >= 2) assigned.step(dt, s);
+        auto& f = by_fields.fields();
+        std::copy(af.begin(), af.end(), f.void_fraction.begin());
+        std::copy(k.begin(), k.end(), f.exchange_coefficient.begin());
+        std::copy(src.begin(), src.end(), f.exchange_source.begin());
+        for (std::size_t c = 0; c < nc; ++c) f.void_fraction_old[c] = f.void_fraction[c] - dt * rate[c];
+        by_fields.step(dt);
+    }
+    CHECK(in_place.last_stats().pressure_iterations > 0);
+    CHECK(in_place.last_stats().max_divergence <= piso.pressure_tolerance);
+    CHECK(same_state(in_place, moved));
+    CHECK(same_state(in_place, copied));
+    CHECK(same_state(in_place, assigned));
+    CHECK(same_state(in_place, by_fields));
+    CHECK(same(in_place.fields().void_fraction, af));
+    CHECK(same(in_place.fields().exchange_coefficient, k));
+    CHECK(assigned.grid().size() == g.size());
+}
+
+TEST_CASE("coupling sources of the wrong size are refused with the sizes named") {
+    const fluid::Grid g(geometry::Column::box(0.01, 0.01, 0.02), {4, 4, 8});
+    fluid::VansPiso<> s(g, {}, {});
+    const auto n = static_cast<std::size_t>(g.size());
+    const std::vector<double> af(n, 0.6), rate(n, 0.0), k(n, 1.0), short_k(n - 1, 1.0);
+    const std::vector<Vec3> src(n, Vec3::Zero());
+    CHECK_THROWS_WITH(s.step(1e-3, {af, rate, short_k, src, 0.01}),
+                      Catch::Contains("exchange coefficient K has 127 values for a fluid grid of 128 cells"));
+    CHECK_THROWS_WITH(s.set_void_fraction_baseline(short_k), Catch::Contains("127 values"));
+    CHECK_THROWS_WITH(s.step(0.0, {af, rate, k, src, 0.01}), Catch::Contains("fluid time step = 0"));
+    CHECK_THROWS_WITH(fluid::VansPiso<>(g, {}, {.execution = {-2}}), Catch::Contains("threads = -2"));
+    s.step(1e-3, {af, rate, k, src, 0.01});
+    CHECK(s.inlet_velocity() == 0.01);
+    CHECK(s.last_stats().inlet_flux == Approx(0.01 * g.open_cross_section()).epsilon(1e-12));
 }

@@ -1,14 +1,12 @@
 #include <catch2/catch.hpp>
 #include "vf_test_util.hpp"
 #include <grainflow/coupling/void_fraction/mapping.hpp>
-#include <grainflow/fluid/fields.hpp>
 #include <grainflow/fluid/grid.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <omp.h>
 #include <vector>
 
 using namespace grainflow;
@@ -225,19 +223,15 @@ TEST_CASE("K and the explicit source use the same weights as the volume") {
         CHECK(m.exchange_coefficient_volume()[sc] == Approx(m.solid_volume()[sc] / vp).margin(1e-15));
         if (m.solid_volume()[sc] > 0.0) CHECK((m.particle_velocity()[sc] - Vec3(1, 2, 3)).norm() < 1e-14);
     }
-    // Into the fluid fields: per unit open volume, so sum K V_open is again beta.
-    fluid::FluidFields f(g);
-    m.write_void_fraction(f);
-    m.write_exchange(f);
+    // The fluid's sources: per unit open volume, so sum K V_open is again beta.
     double kv = 0.0;
     Vec3 sv = Vec3::Zero();
     for (Index c = 0; c < g.size(); ++c) {
-        kv += f.exchange_coefficient[static_cast<std::size_t>(c)] * g.open_volume(c);
-        sv += f.exchange_source[static_cast<std::size_t>(c)] * g.open_volume(c);
+        kv += m.exchange_coefficient()[static_cast<std::size_t>(c)] * g.open_volume(c);
+        sv += m.exchange_source()[static_cast<std::size_t>(c)] * g.open_volume(c);
     }
     CHECK(kv == Approx(1.0).epsilon(1e-14));
     CHECK((sv - Vec3(1, 2, 3)).norm() < 1e-14);
-    CHECK(std::equal(f.void_fraction.begin(), f.void_fraction.end(), m.void_fraction().begin()));
 }
 
 TEST_CASE("mean particle velocity per cell is solid-volume weighted") {
@@ -264,10 +258,9 @@ TEST_CASE("mapping is deterministic and independent of the thread count") {
     const auto p = vf_test::random_bed(col, 6000, 1.5e-3, 2e-3, 0.06, 11);
     std::vector<double> beta(p.size());
     for (std::size_t i = 0; i < p.size(); ++i) beta[i] = 1e-3 * (1.0 + 0.37 * static_cast<double>(i % 7));
-    const int saved = omp_get_max_threads();
     auto run = [&](int threads) {
-        omp_set_num_threads(threads);
-        ParticleMapping<Divided> m(g);
+        ParticleMapping<Divided> m(g, {}, {}, {.threads = threads});
+        REQUIRE(m.threads() == threads);
         m.map_volume(p);
         m.map_exchange(p, beta);
         return std::make_tuple(std::vector<double>(m.void_fraction().begin(), m.void_fraction().end()),
@@ -275,10 +268,10 @@ TEST_CASE("mapping is deterministic and independent of the thread count") {
                                                    m.exchange_coefficient_volume().end()),
                                std::vector<Vec3>(m.exchange_source_volume().begin(), m.exchange_source_volume().end()),
                                std::vector<Vec3>(m.particle_velocity().begin(), m.particle_velocity().end()),
+                               std::vector<double>(m.exchange_coefficient().begin(), m.exchange_coefficient().end()),
                                m.stats().clipped_volume);
     };
     const auto a = run(1), b = run(2), c = run(3), d = run(2);
-    omp_set_num_threads(saved);
     CHECK(a == b);
     CHECK(a == c);
     CHECK(b == d);
@@ -299,11 +292,8 @@ TEST_CASE("bad input to the mapping gives clear errors") {
     CHECK_THROWS_WITH(m.map_exchange(p, one), Catch::Contains("1 drag coefficients"));
     CHECK_THROWS_WITH(m.map_exchange(p, bad), Catch::Contains("particle 1 = -2"));
     CHECK_THROWS_WITH(m.map_exchange(p, nan), Catch::Contains("particle 0"));
-    fluid::FluidFields f(g);
-    CHECK_THROWS_WITH(m.write_exchange(f), Catch::Contains("before map_exchange"));
-    const fluid::Grid other(col, {5, 5, 5});
-    fluid::FluidFields wrong(other);
-    CHECK_THROWS_WITH(m.write_void_fraction(wrong), Catch::Contains("same grid"));
+    CHECK_THROWS_WITH(m.exchange_coefficient(), Catch::Contains("before map_exchange"));
+    CHECK_THROWS_WITH(ParticleMapping<Divided>(g, {}, {}, {.threads = -1}), Catch::Contains("threads = -1"));
     // A particle that left the column.
     p.position[1] = Vec3(0.0, 0.0, 0.2);
     CHECK_THROWS_AS(m.map_volume(p), run_error);
@@ -384,7 +374,7 @@ TEST_CASE("mapping speed: the reference study's bed (45k particles, 37x39x105 ce
         std::sort(te.begin(), te.end());
         std::printf("[void_fraction] %-8s %zu particles, %ld cells, %d threads: map_volume best %.2f ms (median "
                     "%.2f), map_exchange best %.2f ms (median %.2f); %.2f shares/particle\n",
-                    name, p.size(), static_cast<long>(g.size()), omp_get_max_threads(), tv.front(), tv[reps / 2],
+                    name, p.size(), static_cast<long>(g.size()), m.threads(), tv.front(), tv[reps / 2],
                     te.front(), te[reps / 2], static_cast<double>(m.stats().entries) / static_cast<double>(p.size()));
         const double vp = vf_test::particle_volume(p);
         CHECK(std::abs(m.stats().mapped_volume - vp) <= 1e-12 * vp);

@@ -3,14 +3,19 @@
 #include <grainflow/concepts/fluid_solver.hpp>
 #include <grainflow/concepts/void_fraction.hpp>
 #include <grainflow/core/error.hpp>
+#include <grainflow/core/execution.hpp>
 #include <grainflow/core/ordered_sum.hpp>
 #include <grainflow/core/state.hpp>
 #include <grainflow/coupling/void_fraction/mapping.hpp>
 #include <grainflow/dem/dem_solver.hpp>
-#include <grainflow/fluid/vans_piso.hpp>
+#include <grainflow/fluid/coupling_sources.hpp>
 #include <grainflow/media.hpp>
+// The study's fluid solver and fluid::make_vans_piso, for the users of the model; the model
+// itself needs only concepts::FluidSolver.
+#include <grainflow/fluid/vans_piso.hpp>
 #include <chrono>
 #include <cmath>
+#include <utility>
 #include <vector>
 
 namespace grainflow::coupling {
@@ -98,6 +103,10 @@ struct ExchangeBalance {
 ///     using Model = coupling::CfdDem<fluid::VansPiso<>, dem::HertzMindlin, dem::rolling::ConstantTorque,
 ///                                    coupling::drag::DiFelice, coupling::void_fraction::Divided>;
 ///
+/// The DEM and the fluid solver are built outside and moved in; any type that meets
+/// concepts::FluidSolver can be the fluid. Both run on one execution context (DemSettings::
+/// execution, PisoSettings::execution), which the mapping and the model's own loops share.
+///
 /// One coupling step (`step()`), as the paper's algorithm:
 ///  1. map the particles onto the grid: af per cell (bounded below by alpha_min);
 ///  2. drag coefficients beta_i from the closure at the particle's af (the mapping's own weights)
@@ -105,7 +114,8 @@ struct ExchangeBalance {
 ///     (MixtureDragClosure) also at the Sauter mean diameter of its cells, same weights —
 ///     mapped with the same weights into
 ///     K = sum beta_i / V and the explicit source S = sum beta_i v_i / V;
-///  3. one PISO step of dt_CFD = Nc dt_DEM with -K (u - v_p) semi-implicit;
+///  3. one PISO step of dt_CFD = Nc dt_DEM with -K (u - v_p) semi-implicit, given af, d af/dt, K,
+///     S and the inlet velocity as one value (fluid::CouplingSources);
 ///  4. fluid forces on every particle from the new fluid fields: drag beta_i (u(x_i) - v_i),
 ///     pressure gradient -V_i grad p(x_i), buoyancy -rho_f V_i g (p excludes the hydrostatic part), with u and
 ///     grad p read at the particle through the mapping's own weights (FluidSampling);
@@ -117,16 +127,17 @@ public:
     using Dem = dem::DemSolver<Law, Rolling>;
     using Mapping = void_fraction::ParticleMapping<Scheme>;
 
-    /// The fluid solver is built in place from the grid, the PISO controls and the medium (its
-    /// density and viscosity are the medium's), so that nothing points into a moved-from solver.
-    CfdDem(Dem dem, fluid::Grid grid, media::Fluid medium, CouplingSettings settings, fluid::PisoSettings piso = {},
-           Drag drag = {}, Scheme scheme = {}, void_fraction::MappingSettings mapping = {})
-        : dem_(std::move(dem)),
-          fluid_(std::move(grid), fluid::FluidProperties{medium.density, medium.viscosity}, piso),
-          medium_(medium), settings_(settings), drag_(drag), mapping_(fluid_.grid(), scheme, mapping) {
+    /// The DEM and the fluid solver, both built outside; for the study's fluid,
+    /// fluid::make_vans_piso(grid, medium, piso). The solver's density and viscosity must be the
+    /// medium's (the drag closure and the buoyancy read the medium), and it must run on the DEM's
+    /// execution context, which the mapping then shares.
+    CfdDem(Dem dem, FluidSolver fluid, media::Fluid medium, CouplingSettings settings, Drag drag = {},
+           Scheme scheme = {}, void_fraction::MappingSettings mapping = {})
+        : dem_(std::move(dem)), fluid_(std::move(fluid)), medium_(medium), settings_(settings), drag_(drag),
+          mapping_(fluid_.grid(), scheme, mapping, ExecutionContext{dem_.threads()}) {
         medium_.validate();
         settings_.validate();
-        fluid_.set_inlet_velocity(inlet_velocity_at(dem_.time()));
+        check_fluid();
         const auto& p = dem_.particles();
         for (std::size_t i = 0; i < p.size(); ++i)
             if (!fluid_.grid().in_box(p.position[i]))
@@ -134,8 +145,7 @@ public:
                                         p.position[i].x(), p.position[i].y(), p.position[i].z());
         // The first mapping is the baseline of d af/dt: the fluid starts at rest with the bed as it is.
         mapping_.map_volume(p);
-        mapping_.write_void_fraction(fluid_.fields());
-        fluid_.mark_void_fraction_baseline();
+        fluid_.set_void_fraction_baseline(mapping_.void_fraction());
         beta_.assign(p.size(), 0.0);
         af_at_particle_.assign(p.size(), 1.0);
     }
@@ -188,11 +198,10 @@ public:
             throw error("the restored drag coefficients do not match the particles: the checkpoint is damaged");
     }
 
-    /// Changes Us (a sweep may step it up in one run).
+    /// Changes Us (a sweep may step it up in one run); the fluid's inlet takes it at the next step.
     void set_superficial_velocity(double us) {
         settings_.superficial_velocity = us;
         settings_.validate();
-        fluid_.set_inlet_velocity(inlet_velocity_at(dem_.time()));
     }
 
     /// Us at time t: the superficial velocity, ramped over `inlet_ramp_time` from t = 0.
@@ -205,8 +214,6 @@ public:
     void step() {
         using clock = std::chrono::steady_clock;
         auto t0 = clock::now();
-        // The inlet during this step: Us at its end (the ramp reaches Us at ramp time).
-        if (settings_.inlet_ramp_time > 0.0) fluid_.set_inlet_velocity(inlet_velocity_at(dem_.time() + cfd_time_step()));
         map_particles();
         auto t1 = clock::now();
         advance_fluid();
@@ -223,12 +230,27 @@ public:
     }
 
 private:
+    /// The fluid solver's medium and threads are the model's.
+    void check_fluid() const {
+        const auto& props = fluid_.fluid();
+        if (props.density != medium_.density || props.viscosity != medium_.viscosity)
+            grainflow::detail::fail("the fluid solver's density {} kg/m^3 and viscosity {} Pa s are not those of the "
+                                    "medium {} ({} kg/m^3, {} Pa s), which the drag closure and the buoyancy use: "
+                                    "build the solver from the medium (fluid::make_vans_piso(grid, medium, piso))",
+                                    props.density, props.viscosity, medium_.name, medium_.density, medium_.viscosity);
+        const int fluid_threads = ExecutionContext(fluid_.execution()).thread_count();
+        if (fluid_threads != dem_.threads())
+            grainflow::detail::fail("the fluid solver runs on {} threads and the DEM on {}: give both the same "
+                                    "execution context (PisoSettings::execution and DemSettings::execution), which "
+                                    "the mapping then shares",
+                                    fluid_threads, dem_.threads());
+    }
+
     /// Steps 1 and 2: void fraction, drag coefficients, exchange fields.
     void map_particles() {
         auto& p = dem_.particles();
         const std::size_t n = p.size();
         mapping_.map_volume(p);
-        mapping_.write_void_fraction(fluid_.fields());
         set_void_fraction_rate();
         beta_.resize(n);
         af_at_particle_.resize(n);
@@ -257,7 +279,6 @@ private:
             }
         }
         mapping_.map_exchange(p, beta_);
-        mapping_.write_exchange(fluid_.fields());
     }
 
     /// Fluid velocity at every particle, into fluid_at_particle_.
@@ -289,16 +310,17 @@ private:
         }
     }
 
-    /// The fluid solver takes d af/dt as (af - af_old) / dt: set af_old for the chosen rate.
+    /// d af/dt of the chosen form, per cell, for the fluid's coupling sources.
     void set_void_fraction_rate() {
-        const auto& f = fluid_.fields();
-        const std::size_t nc = f.void_fraction.size();
+        const auto af = mapping_.void_fraction();
+        const std::size_t nc = af.size();
         switch (settings_.void_fraction_rate) {
             case VoidFractionRate::direct: {
-                // The solver left af_old at the previous step's af.
+                // The fluid's af is still that of its last step (the baseline before the first).
+                const auto& last = std::as_const(fluid_).fields().void_fraction;
                 const double dt = cfd_time_step();
                 rate_.resize(nc);
-                for (std::size_t c = 0; c < nc; ++c) rate_[c] = (f.void_fraction[c] - f.void_fraction_old[c]) / dt;
+                for (std::size_t c = 0; c < nc; ++c) rate_[c] = (af[c] - last[c]) / dt;
                 break;
             }
             case VoidFractionRate::off:
@@ -310,16 +332,10 @@ private:
         }
     }
 
-    /// The fluid solver takes d af/dt as (af - af_old) / dt: set af_old for a (sub-)step dt.
-    void apply_void_fraction_rate(double dt) {
-        auto& f = fluid_.fields();
-        for (std::size_t c = 0; c < rate_.size(); ++c) f.void_fraction_old[c] = f.void_fraction[c] - dt * rate_[c];
-    }
-
     /// One CFD step of dt_CFD, split into equal sub-steps when the last step's Courant number
     /// says this one would exceed `max_courant` (as CFDEMcoupling's allowCFDsubTimeStep): the
-    /// coupling interval stays as chosen, the fluid stays within its Courant bound. af, K and the
-    /// exchange source are held over the sub-steps.
+    /// coupling interval stays as chosen, the fluid stays within its Courant bound. af, d af/dt,
+    /// K, the exchange source and the inlet velocity are held over the sub-steps.
     void advance_fluid() {
         const double dt = cfd_time_step();
         const auto& last = fluid_.last_stats();
@@ -327,9 +343,11 @@ private:
         int sub = 1;
         if (predicted > settings_.max_courant)
             sub = std::min(settings_.max_fluid_substeps, static_cast<int>(std::ceil(predicted / settings_.max_courant)));
+        // The inlet during this step: Us at its end (the ramp reaches Us at ramp time).
+        const fluid::CouplingSources sources{mapping_.void_fraction(), rate_, mapping_.exchange_coefficient(),
+                                             mapping_.exchange_source(), inlet_velocity_at(dem_.time() + dt)};
         for (int s = 0; s < sub; ++s) {
-            apply_void_fraction_rate(dt / sub);
-            const auto& st = fluid_.step(dt / sub);
+            const auto& st = fluid_.step(dt / sub, sources);
             timings_.fluid_assembly += st.assemble_seconds;
             timings_.fluid_predictor += st.predictor_seconds;
             timings_.fluid_pressure += st.pressure_seconds;

@@ -155,7 +155,7 @@ private:
                      all_finite(p.fluid_force) && all_finite(p.force));
         if (!bad) {
             int outside = 0;
-#pragma omp parallel for schedule(static) reduction(| : outside)
+#pragma omp parallel for schedule(static) reduction(| : outside) num_threads(dem.threads())
             for (std::size_t i = 0; i < n; ++i) outside |= !dem.column().contains(p.position[i], -p.radius[i]);
             bad = outside;
         }

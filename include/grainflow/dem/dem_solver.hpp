@@ -2,6 +2,7 @@
 #include <grainflow/concepts/contact_law.hpp>
 #include <grainflow/concepts/rolling_resistance.hpp>
 #include <grainflow/core/error.hpp>
+#include <grainflow/core/execution.hpp>
 #include <grainflow/dem/contact/hertz_mindlin.hpp>
 #include <grainflow/dem/neighbor_list.hpp>
 #include <grainflow/dem/rolling/rolling.hpp>
@@ -30,8 +31,8 @@ struct DemSettings {
     /// Spatially re-sort the particle arrays (by neighbour cell) at every `sort_every`-th rebuild;
     /// 0 never.
     int sort_every = 1;
-    /// OpenMP threads; 0 means omp_get_max_threads().
-    int threads = 0;
+    /// The threads of its loops (0: omp_get_max_threads()); a coupled model gives its fluid the same.
+    ExecutionContext execution{};
     /// Stop with run_error when a particle leaves the column or becomes non-finite.
     bool check_particles = true;
 };
@@ -130,7 +131,7 @@ public:
         if (settings_.skin <= 0.0) settings_.skin = 0.4 * p_.min_radius();
         require_positive("Verlet skin", settings_.skin);
 #ifdef _OPENMP
-        threads_ = settings_.threads > 0 ? settings_.threads : omp_get_max_threads();
+        threads_ = settings_.execution.thread_count();
 #else
         threads_ = 1;
 #endif

@@ -155,7 +155,7 @@ std::pair<particles::ParticleSet, BedReport> layered_binary_bed(
     particles::SpeciesTable species({spec.material, spec.material}, spec.material);
     DemSettings s;
     s.time_step = spec.time_step;
-    s.threads = spec.threads;
+    s.execution.threads = spec.threads;
     // Settles p and adds the time, steps and wall time to those of the pours before (in r).
     auto settled = [&](particles::ParticleSet p, BedReport& r) {
         const BedReport before = r;

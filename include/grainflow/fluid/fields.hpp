@@ -7,10 +7,11 @@ namespace grainflow::fluid {
 
 /// The fluid state on a `Grid`: a staggered (MAC) arrangement.
 ///
-/// Cell-centred (size grid.size(), index grid.index(i, j, k)): `void_fraction` af, its value of the
-/// previous step, the modified pressure p (gravity-free, Pa), the implicit exchange coefficient K
-/// (kg/m^3/s) and the explicit exchange source K v_p (N/m^3). The coupling writes af, K and the
-/// source before each step; af defaults to 1, K and the source to 0.
+/// Cell-centred (size grid.size(), index grid.index(i, j, k)): `void_fraction` af, its old value
+/// af_old (d af/dt = (af - af_old) / dt), the modified pressure p (gravity-free, Pa), the implicit
+/// exchange coefficient K (kg/m^3/s) and the explicit exchange source K v_p (N/m^3). A coupled
+/// step copies af, K and the source in from its CouplingSources (coupling_sources.hpp) and sets
+/// af_old from their d af/dt; af defaults to 1, K and the source to 0.
 ///
 /// Face-centred (index grid.face_index(axis, i, j, k)): the interstitial velocity components u, v,
 /// w normal to the x, y and z faces, and the volumetric fluid fluxes af * open area * velocity

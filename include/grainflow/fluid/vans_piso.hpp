@@ -1,12 +1,15 @@
 #pragma once
 #include <grainflow/concepts/linear_solver.hpp>
 #include <grainflow/core/error.hpp>
+#include <grainflow/core/execution.hpp>
 #include <grainflow/core/ordered_sum.hpp>
 #include <grainflow/core/types.hpp>
+#include <grainflow/fluid/coupling_sources.hpp>
 #include <grainflow/fluid/fields.hpp>
 #include <grainflow/fluid/grid.hpp>
 #include <grainflow/fluid/linear_solver/multigrid.hpp>
 #include <grainflow/fluid/step_stats.hpp>
+#include <grainflow/media.hpp>
 #include <fmt/format.h>
 #include <algorithm>
 #include <array>
@@ -15,6 +18,8 @@
 #include <cstdint>
 #include <cstdio>
 #include <limits>
+#include <span>
+#include <utility>
 #include <vector>
 
 namespace grainflow::fluid {
@@ -57,6 +62,9 @@ struct PisoSettings {
     /// source from the velocity at the start of the step. false: div(af mu grad u) only (both parts
     /// vanish for uniform af and div(u) = 0; the switch is there to compare).
     bool full_viscous_stress = true;
+    /// The threads of the solver's loops and of its pressure solver; a coupled model gives its
+    /// DEM the same context (CfdDem checks).
+    ExecutionContext execution{};
 
     void validate() const {
         require_in_range("PISO inlet velocity", inlet_velocity, -1e3, 1e3, false, "Give Us in m/s");
@@ -72,6 +80,7 @@ struct PisoSettings {
                          "Use infinity to switch the Courant error off");
         if (max_pressure_iterations < 1 || max_velocity_sweeps < 1)
             throw error("PISO iteration limits must be >= 1");
+        execution.validate();
     }
 };
 
@@ -85,13 +94,13 @@ struct PisoSettings {
 /// faces with its own (staggered) control volume. Implicit Euler in time, upwind convection with
 /// the fluxes of the previous step, central diffusion div(af mu grad u) implicit and the rest of
 /// div(af tau) explicit (PisoSettings::full_viscous_stress), no-slip on the cut wall through a wall
-/// conductance. The coupling writes fields().void_fraction, exchange_coefficient and
-/// exchange_source, then calls step(dt). See docs (fluid theory) for the discretisation.
+/// conductance. The coupling gives af, d af/dt, K, the source and the inlet velocity to
+/// step(dt, sources); a solver on its own takes its fields as they are set, step(dt). See docs
+/// (fluid theory) for the discretisation.
 ///
-/// The solver holds no pointer into itself: it can be moved and copied when its pressure solver
-/// can (Multigrid can; EigenCG, holding Eigen's solver by pointer, cannot). A moved or copied
-/// solver steps bit for bit as the original would (its pressure solver is set up afresh at every
-/// step).
+/// The solver holds no pointer into itself: it can be moved (a coupled model takes it by value)
+/// and copied when its pressure solver can (Multigrid can; EigenCG, holding Eigen's solver by
+/// pointer, cannot). A moved or copied solver steps bit for bit as the original would.
 template <concepts::LinearSolver PressureSolver = solvers::Multigrid>
 class VansPiso {
 public:
@@ -99,6 +108,9 @@ public:
         : grid_(std::move(grid)), fluid_(fluid), settings_(settings), solver_(std::move(solver)), f_(grid_) {
         fluid_.validate();
         settings_.validate();
+        settings_.execution = settings_.execution.resolved();
+        threads_ = settings_.execution.threads;
+        solver_.set_execution(settings_.execution);
         for (int d = 0; d < 3; ++d) init_component(d);
         psys_.resize(grid_.nx(), grid_.ny(), grid_.nz());
         for (Index c = 0; c < grid_.size(); ++c) psys_.active[c] = grid_.is_open(c);
@@ -113,6 +125,8 @@ public:
     const FluidFields& fields() const { return f_; }
     const FluidProperties& fluid() const { return fluid_; }
     const PisoSettings& settings() const { return settings_; }
+    /// The threads its loops run on (settings().execution with 0 resolved).
+    const ExecutionContext& execution() const { return settings_.execution; }
     PressureSolver& pressure_solver() { return solver_; }
     const StencilSystem& pressure_system() const { return psys_; }
     const std::vector<double>& pressure_rhs() const { return rhs_; }
@@ -129,6 +143,13 @@ public:
     void mark_void_fraction_baseline() {
         f_.void_fraction_old = f_.void_fraction;
         history_ = true;
+    }
+    /// The bed as it stands before the first coupled step: af becomes the fields' af and its own
+    /// baseline (mark_void_fraction_baseline), so that output at the start shows it.
+    void set_void_fraction_baseline(std::span<const double> af) {
+        check_cell_values("baseline void fraction", af.size());
+        std::copy(af.begin(), af.end(), f_.void_fraction.begin());
+        mark_void_fraction_baseline();
     }
 
     /// Plug flow af w = Us on every open z face and zero lateral velocity: a divergence-free start
@@ -151,7 +172,34 @@ public:
                 }
     }
 
-    /// One PISO step of length dt.
+    /// One PISO step of length dt with the coupling's sources (fluid/coupling_sources.hpp): af, K
+    /// and S become the fields' (output and analysers read them there), the inlet takes Us, and
+    /// d af/dt enters as af_old = af - dt * rate. The solver keeps af_old, not the rate, because
+    /// its momentum equation needs af_old itself, in d(af u)/dt; its continuity equation then takes
+    /// (af - af_old) / dt, which is the given rate up to rounding. This is the arithmetic the
+    /// coupling has had from the start (it wrote af_old into the fields), kept bit for bit.
+    const StepStats& step(double dt, const CouplingSources& s) {
+        require_positive("fluid time step", dt, "Give the CFD time step in s (the paper uses 2e-4)");
+        check_cell_values("void fraction", s.void_fraction.size());
+        check_cell_values("d af/dt", s.void_fraction_rate.size());
+        check_cell_values("exchange coefficient K", s.exchange_coefficient.size());
+        check_cell_values("exchange source", s.exchange_source.size());
+        set_inlet_velocity(s.inlet_velocity);
+        const Index n = grid_.size();
+#pragma omp parallel for schedule(static) if (par_) num_threads(threads_)
+        for (Index c = 0; c < n; ++c) {
+            const auto sc = static_cast<std::size_t>(c);
+            f_.void_fraction[sc] = s.void_fraction[sc];
+            f_.void_fraction_old[sc] = s.void_fraction[sc] - dt * s.void_fraction_rate[sc];
+            f_.exchange_coefficient[sc] = s.exchange_coefficient[sc];
+            f_.exchange_source[sc] = s.exchange_source[sc];
+        }
+        history_ = true;
+        return step(dt);
+    }
+
+    /// One PISO step of length dt with the fields as they are set; af_old is the last step's af
+    /// (or the baseline), so d af/dt = (af - af_old) / dt.
     const StepStats& step(double dt) {
         const auto t0 = std::chrono::steady_clock::now();
         require_positive("fluid time step", dt, "Give the CFD time step in s (the paper uses 2e-4)");
@@ -335,7 +383,7 @@ public:
     void cell_pressure_gradients(std::vector<Vec3>& out) const {
         out.resize(static_cast<std::size_t>(grid_.size()));
         const int nx = grid_.nx(), ny = grid_.ny(), nz = grid_.nz();
-#pragma omp parallel for schedule(static) if (par_)
+#pragma omp parallel for schedule(static) if (par_) num_threads(threads_)
         for (int k = 0; k < nz; ++k)
             for (int j = 0; j < ny; ++j)
                 for (int i = 0; i < nx; ++i) {
@@ -414,8 +462,10 @@ private:
     long steps_ = 0;
     double uref_ = 1.0;
     bool history_ = false;
-    /// Loops run under OpenMP only on grids big enough to pay for the fork (small test grids do not).
+    /// Loops run under OpenMP only on grids big enough to pay for the fork (small test grids do not),
+    /// on the threads of the execution context.
     bool par_ = false;
+    int threads_ = 1;
     bool warned_ = false;
 
     const std::vector<double>& flux_of(int d) const { return f_.flux(d); }
@@ -490,10 +540,17 @@ private:
                 }
     }
 
+    void check_cell_values(const char* what, std::size_t n) const {
+        if (n != static_cast<std::size_t>(grid_.size()))
+            grainflow::detail::fail("the coupling's {} has {} values for a fluid grid of {} cells: give one per cell, "
+                                    "in Grid::index order",
+                                    what, n, grid_.size());
+    }
+
     void check_fields() const {
         const Index n = grid_.size();
         bool bad = false;
-#pragma omp parallel for schedule(static) reduction(|| : bad) if (par_)
+#pragma omp parallel for schedule(static) reduction(|| : bad) if (par_) num_threads(threads_)
         for (Index c = 0; c < n; ++c) {
             const double af = f_.void_fraction[c], kc = f_.exchange_coefficient[c];
             bad = bad || !(af > 0.0 && af <= 1.0) || !(std::isfinite(kc) && kc >= 0.0) ||
@@ -528,7 +585,7 @@ private:
         for (int d = 0; d < 3; ++d) {
             const auto& v = f_.velocity(d);
             const Index n = static_cast<Index>(v.size());
-#pragma omp parallel for schedule(static) reduction(max : m) if (par_)
+#pragma omp parallel for schedule(static) reduction(max : m) if (par_) num_threads(threads_)
             for (Index q = 0; q < n; ++q) m = std::max(m, std::abs(v[q]));
         }
         return std::max(m, 1e-9);
@@ -547,7 +604,7 @@ private:
                 const Index c = q + layer * k;
                 s[0] += th[q] * vol * (f_.void_fraction[c] - f_.void_fraction_old[c]);
             }
-        })[0];
+        }, threads_)[0];
         const double q = std::max(std::abs(qin), std::abs(store));
         return q > 0.0 ? q : uref_ * grid_.open_cross_section();
     }
@@ -579,7 +636,7 @@ private:
         auto& c = comp_[d];
         const double area = grid_.face_area(d);
         const auto& vel = f_.velocity(d);
-#pragma omp parallel for schedule(static) if (par_)
+#pragma omp parallel for schedule(static) if (par_) num_threads(threads_)
         for (int k = 0; k < c.nz; ++k)
             for (int j = 0; j < c.ny; ++j)
                 for (int i = 0; i < c.nx; ++i) {
@@ -614,7 +671,7 @@ private:
         const int nx = grid_.nx(), ny = grid_.ny(), nz = grid_.nz();
         const CutLattice& L = grid_.cell_lattice();
         const double hx = grid_.dx(), hy = grid_.dy(), hz = grid_.dz();
-#pragma omp parallel for schedule(static) if (par_)
+#pragma omp parallel for schedule(static) if (par_) num_threads(threads_)
         for (int k = 0; k < nz; ++k)
             for (int j = 0; j < ny; ++j)
                 for (int i = 0; i < nx; ++i) {
@@ -671,7 +728,7 @@ private:
             sa[e] = st[other[e]];
             sd[e] = st[d];
         }
-#pragma omp parallel for schedule(static) if (par_)
+#pragma omp parallel for schedule(static) if (par_) num_threads(threads_)
         for (int k = 0; k < c.nz; ++k)
             for (int j = 0; j < c.ny; ++j)
                 for (int i = 0; i < c.nx; ++i) {
@@ -732,7 +789,7 @@ private:
         // Faces of each axis per layer of the grid (the stride of a face index in k).
         const Index face_layer[3] = {static_cast<Index>(grid_.nx() + 1) * grid_.ny(),
                                      static_cast<Index>(grid_.nx()) * (grid_.ny() + 1), grid_.layer_size()};
-#pragma omp parallel for schedule(static) if (par_)
+#pragma omp parallel for schedule(static) if (par_) num_threads(threads_)
         for (int k = 0; k < c.nz; ++k)
             for (int j = 0; j < c.ny; ++j)
                 for (int i = 0; i < c.nx; ++i) {
@@ -880,7 +937,7 @@ private:
             auto& c = comp_[d];
             auto& x = f_.velocity(d);
             // b + the old pressure force, fixed during the sweeps (kept in hbya until the correctors).
-#pragma omp parallel for schedule(static) if (par_)
+#pragma omp parallel for schedule(static) if (par_) num_threads(threads_)
             for (int k = 0; k < c.nz; ++k)
                 for (int j = 0; j < c.ny; ++j)
                     for (int i = 0; i < c.nx; ++i) {
@@ -892,7 +949,7 @@ private:
             for (; sweep < settings_.max_velocity_sweeps; ++sweep) {
                 res = 0.0;
                 for (int colour = 0; colour < 2; ++colour) {
-#pragma omp parallel for schedule(static) reduction(max : res) if (par_)
+#pragma omp parallel for schedule(static) reduction(max : res) if (par_) num_threads(threads_)
                     for (int k = 0; k < c.nz; ++k)
                         for (int j = 0; j < c.ny; ++j)
                             for (int i = (colour + j + k) & 1; i < c.nx; i += 2) {
@@ -920,7 +977,7 @@ private:
         auto& c = comp_[d];
         const auto& x = f_.velocity(d);
         auto& phi = f_.flux(d);
-#pragma omp parallel for schedule(static) if (par_)
+#pragma omp parallel for schedule(static) if (par_) num_threads(threads_)
         for (int k = 0; k < c.nz; ++k)
             for (int j = 0; j < c.ny; ++j)
                 for (int i = 0; i < c.nx; ++i) {
@@ -941,7 +998,7 @@ private:
             const Index n = c.node(i, j, k);
             return c.state[n] == unknown ? c.pf[n] * c.pf[n] / c.ap[n] : 0.0;
         };
-#pragma omp parallel for schedule(static) if (par_)
+#pragma omp parallel for schedule(static) if (par_) num_threads(threads_)
         for (int k = 0; k < nz; ++k)
             for (int j = 0; j < ny; ++j)
                 for (int i = 0; i < nx; ++i) {
@@ -962,7 +1019,7 @@ private:
     void pressure_rhs(double dt) {
         const int nx = grid_.nx(), ny = grid_.ny(), nz = grid_.nz();
         const double vol = grid_.cell_volume();
-#pragma omp parallel for schedule(static) if (par_)
+#pragma omp parallel for schedule(static) if (par_) num_threads(threads_)
         for (int k = 0; k < nz; ++k)
             for (int j = 0; j < ny; ++j)
                 for (int i = 0; i < nx; ++i) {
@@ -988,7 +1045,7 @@ private:
         auto& c = comp_[d];
         auto& x = f_.velocity(d);
         auto& phi = f_.flux(d);
-#pragma omp parallel for schedule(static) if (par_)
+#pragma omp parallel for schedule(static) if (par_) num_threads(threads_)
         for (int k = 0; k < c.nz; ++k)
             for (int j = 0; j < c.ny; ++j)
                 for (int i = 0; i < c.nx; ++i) {
@@ -1022,9 +1079,9 @@ private:
                     const Index c = grid_.index(i, j, static_cast<int>(k));
                     if (psys_.active[c]) s[0] += storage(i, j, c);
                 }
-        })[0];
+        }, threads_)[0];
         double maxdiv = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : maxdiv) if (par_)
+#pragma omp parallel for schedule(static) reduction(max : maxdiv) if (par_) num_threads(threads_)
         for (int k = 0; k < nz; ++k)
             for (int j = 0; j < ny; ++j)
                 for (int i = 0; i < nx; ++i) {
@@ -1043,7 +1100,7 @@ private:
             const auto& x = f_.velocity(d);
             const double h = grid_.spacing(d);
             const int gnz = grid_.nz();
-#pragma omp parallel for schedule(static) reduction(max : co) if (par_)
+#pragma omp parallel for schedule(static) reduction(max : co) if (par_) num_threads(threads_)
             for (int k = 0; k < c.nz; ++k)
                 for (int j = 0; j < c.ny; ++j)
                     for (int i = 0; i < c.nx; ++i) {
@@ -1092,5 +1149,16 @@ private:
         return wsum > 1e-12 ? sum / wsum : 0.0;
     }
 };
+
+/// The study's fluid solver for a coupled model (coupling/cfd_dem.hpp): on `grid`, with the
+/// medium's density and viscosity, the PISO controls and their execution context (give the
+/// DEM the same).
+template <concepts::LinearSolver PressureSolver = solvers::Multigrid>
+VansPiso<PressureSolver> make_vans_piso(Grid grid, const media::Fluid& medium, PisoSettings piso = {},
+                                        PressureSolver solver = {}) {
+    medium.validate();
+    return VansPiso<PressureSolver>(std::move(grid), FluidProperties{medium.density, medium.viscosity}, piso,
+                                    std::move(solver));
+}
 
 }  // namespace grainflow::fluid

@@ -1,10 +1,10 @@
 #pragma once
 #include <grainflow/concepts/void_fraction.hpp>
 #include <grainflow/core/error.hpp>
+#include <grainflow/core/execution.hpp>
 #include <grainflow/core/types.hpp>
 #include <grainflow/coupling/void_fraction/centre.hpp>
 #include <grainflow/coupling/void_fraction/divided.hpp>
-#include <grainflow/fluid/fields.hpp>
 #include <grainflow/fluid/grid.hpp>
 #include <grainflow/particles/particle_set.hpp>
 #include <fmt/format.h>
@@ -105,13 +105,14 @@ T zero_value() {
 ///    so that with F_drag,i = beta_i (u - v_i), the force on the fluid, -(K u - S) integrated over
 ///    the cells, equals minus the sum of the particle drags when u is uniform over each particle's
 ///    cells (the weights of a particle sum to 1).
-/// 3. `write_void_fraction(fields)`, `write_exchange(fields)`: af, K, S into the fluid fields
-///    (K and S per unit open volume, as the momentum equation integrates them over it).
+///    and from them K and S per unit open volume, as the momentum equation integrates them over
+///    it (`exchange_coefficient()`, `exchange_source()`: the fluid's coupling sources).
 ///
-/// Parallel and deterministic: particles are split in parallel (static schedule), their shares
-/// counting-sorted by cell in particle order, and every cell then sums its own shares in particle
-/// order. The result is bitwise the same for every thread count. Storage grows with the particle
-/// count and is kept; in steady state a step allocates nothing.
+/// Parallel and deterministic: particles are split in parallel (static schedule, on the threads
+/// of the execution context), their shares counting-sorted by cell in particle order, and every
+/// cell then sums its own shares in particle order. The result is bitwise the same for every
+/// thread count. Storage grows with the particle count and is kept; in steady state a step
+/// allocates nothing.
 ///
 /// The mapping keeps its own copy of the grid (a few hundred kB for the study's grid), so that an
 /// owner holding both a fluid solver and a mapping can be moved without a dangling reference.
@@ -121,8 +122,9 @@ public:
     using scheme_type = Scheme;
     static constexpr std::size_t max_parts = Scheme::max_parts;
 
-    explicit ParticleMapping(const fluid::Grid& grid, Scheme scheme = {}, MappingSettings settings = {})
-        : grid_(grid), scheme_(scheme), settings_(settings) {
+    explicit ParticleMapping(const fluid::Grid& grid, Scheme scheme = {}, MappingSettings settings = {},
+                             ExecutionContext execution = {})
+        : grid_(grid), scheme_(scheme), settings_(settings), threads_(execution.thread_count()) {
         settings_.validate();
         const auto nc = static_cast<std::size_t>(grid.size());
         if (grid.size() >= static_cast<Index>(std::numeric_limits<std::uint32_t>::max()))
@@ -136,6 +138,8 @@ public:
         mean_velocity_.assign(nc, Vec3::Zero());
         kv_.assign(nc, 0.0);
         source_.assign(nc, Vec3::Zero());
+        k_.assign(nc, 0.0);
+        s_.assign(nc, Vec3::Zero());
         open_volume_.resize(nc);
         for (std::size_t c = 0; c < nc; ++c) open_volume_[c] = grid.open_volume(static_cast<Index>(c));
     }
@@ -144,6 +148,8 @@ public:
     const Scheme& scheme() const { return scheme_; }
     const MappingSettings& settings() const { return settings_; }
     const MappingStats& stats() const { return stats_; }
+    /// The threads of its parallel loops.
+    int threads() const { return threads_; }
 
     // ---- step 1: volume ------------------------------------------------------------------------
 
@@ -165,7 +171,7 @@ public:
         // the thread's scratch, then copy the blocks in thread order into one compact array, so the
         // parts lie in particle order and the passes below read them sequentially.
         const CellLocator loc(grid_);
-        const auto nthreads = static_cast<std::size_t>(max_threads());
+        const auto nthreads = static_cast<std::size_t>(threads_);
         if (scratch_.size() < nthreads) scratch_.resize(nthreads);
         if (thread_used_.size() < nthreads + 1) {
             thread_used_.resize(nthreads + 1);
@@ -173,7 +179,7 @@ public:
             thread_relocated_.resize(nthreads);
         }
         std::size_t team = 1;
-#pragma omp parallel num_threads(static_cast<int>(nthreads))
+#pragma omp parallel num_threads(threads_)
         {
             const auto [t, nt] = thread_id();
             const Index b = n * static_cast<Index>(t) / static_cast<Index>(nt);
@@ -267,7 +273,7 @@ public:
         // Pass 3 (parallel over cells): solid volume, af, mean particle velocity.
         const double amin = settings_.alpha_min;
         const auto clo = static_cast<Index>(range_lo_), chi = static_cast<Index>(range_hi_);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) num_threads(threads_)
         for (Index c = clo; c < chi; ++c) {
             const auto sc = static_cast<std::size_t>(c);
             double vs = 0.0;
@@ -343,7 +349,7 @@ public:
         const auto chi = static_cast<Index>(std::max(active_hi_, exchange_hi_));
         exchange_lo_ = active_lo_;
         exchange_hi_ = active_hi_;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) num_threads(threads_)
         for (Index c = clo; c < chi; ++c) {
             const auto sc = static_cast<std::size_t>(c);
             double k = 0.0;
@@ -356,6 +362,9 @@ public:
             }
             kv_[sc] = k;
             source_[sc] = s;
+            const double vo = open_volume_[sc];
+            k_[sc] = vo > 0.0 ? k / vo : 0.0;
+            s_[sc] = vo > 0.0 ? Vec3(s / vo) : Vec3(Vec3::Zero());
         }
         exchange_ready_ = true;
     }
@@ -374,7 +383,7 @@ public:
                                     p.size(), n_);
         if (d32_.size() != solid_.size()) d32_.assign(solid_.size(), 0.0);  // first call only
         const auto clo = static_cast<Index>(range_lo_), chi = static_cast<Index>(range_hi_);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) num_threads(threads_)
         for (Index c = clo; c < chi; ++c) {
             const auto sc = static_cast<std::size_t>(c);
             double v = 0.0, v_over_d = 0.0;
@@ -390,28 +399,6 @@ public:
     /// The cells' d32 of the last `map_sauter_diameter` (m); empty before the first call.
     std::span<const double> sauter_diameter() const { return d32_; }
 
-    // ---- step 3: into the fluid fields ---------------------------------------------------------
-
-    void write_void_fraction(fluid::FluidFields& f) const {
-        check_fields(f);
-        std::copy(af_.begin(), af_.end(), f.void_fraction.begin());
-    }
-    /// K = sum(w beta) / V_open (kg/m^3/s) and S = sum(w beta v) / V_open (N/m^3); 0 in closed cells.
-    void write_exchange(fluid::FluidFields& f) const {
-        check_fields(f);
-        if (!exchange_ready_)
-            throw error("write_exchange called before map_exchange for the current map_volume: map the drag "
-                        "coefficients first");
-        const Index ncells = grid_.size();
-#pragma omp parallel for schedule(static)
-        for (Index c = 0; c < ncells; ++c) {
-            const auto sc = static_cast<std::size_t>(c);
-            const double vo = open_volume_[sc];
-            f.exchange_coefficient[sc] = vo > 0.0 ? kv_[sc] / vo : 0.0;
-            f.exchange_source[sc] = vo > 0.0 ? Vec3(source_[sc] / vo) : Vec3(Vec3::Zero());
-        }
-    }
-
     // ---- results -------------------------------------------------------------------------------
 
     std::span<const double> solid_volume() const { return solid_; }           ///< Vs per cell (m^3), unclamped
@@ -419,6 +406,16 @@ public:
     std::span<const Vec3> particle_velocity() const { return mean_velocity_; } ///< m/s, 0 without solid
     std::span<const double> exchange_coefficient_volume() const { return kv_; } ///< K V_open (kg/s)
     std::span<const Vec3> exchange_source_volume() const { return source_; }    ///< S V_open (N)
+    /// K = sum(w beta) / V_open (kg/m^3/s) of the last map_exchange; 0 in closed cells.
+    std::span<const double> exchange_coefficient() const {
+        require_exchange("exchange_coefficient");
+        return k_;
+    }
+    /// S = sum(w beta v) / V_open (N/m^3) of the last map_exchange; 0 in closed cells.
+    std::span<const Vec3> exchange_source() const {
+        require_exchange("exchange_source");
+        return s_;
+    }
     std::span<const double> open_volume() const { return open_volume_; }
 
     /// The parts of particle i from the last map_volume.
@@ -433,7 +430,7 @@ public:
             grainflow::detail::fail("sample_at_particles: the field has {} values for {} cells and the output {} "
                                     "slots for {} mapped particles; sizes must match",
                                     cell_field.size(), grid_.size(), out.size(), n_);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) num_threads(threads_)
         for (Index i = 0; i < n_; ++i) {
             const auto si = static_cast<std::size_t>(i);
             T s = grainflow::coupling::void_fraction::detail::zero_value<T>();
@@ -455,13 +452,6 @@ private:
             offset_.resize(m + 1);
         }
     }
-    static std::size_t max_threads() noexcept {
-#ifdef _OPENMP
-        return static_cast<std::size_t>(std::max(1, omp_get_max_threads()));
-#else
-        return 1;
-#endif
-    }
     /// (thread number, team size) inside a parallel region.
     static std::pair<std::size_t, std::size_t> thread_id() noexcept {
 #ifdef _OPENMP
@@ -470,12 +460,11 @@ private:
         return {0, 1};
 #endif
     }
-    void check_fields(const fluid::FluidFields& f) const {
-        const auto nc = static_cast<std::size_t>(grid_.size());
-        if (f.void_fraction.size() != nc || f.exchange_coefficient.size() != nc || f.exchange_source.size() != nc)
-            grainflow::detail::fail("fluid fields have {} cells but the mapping's grid has {}: build the fields on "
-                                    "the same grid",
-                                    f.void_fraction.size(), nc);
+    void require_exchange(const char* what) const {
+        if (!exchange_ready_)
+            grainflow::detail::fail("{} read before map_exchange for the current map_volume: map the drag "
+                                    "coefficients first",
+                                    what);
     }
 
     static_assert(max_parts <= 255, "the part count of a particle is stored in 8 bits");
@@ -484,6 +473,7 @@ private:
     Scheme scheme_;
     MappingSettings settings_;
     MappingStats stats_;
+    int threads_ = 1;
     Index n_ = 0;
     bool exchange_ready_ = false;
     // per particle: volume, part count, first part in parts_ (compact, in particle order)
@@ -503,9 +493,9 @@ private:
     std::vector<std::uint32_t> entry_particle_;
     std::vector<double> entry_weight_;
     // per cell
-    std::vector<double> open_volume_, solid_, af_, kv_;
+    std::vector<double> open_volume_, solid_, af_, kv_, k_;
     std::vector<double> d32_;  // only for closures of size mixtures (map_sauter_diameter)
-    std::vector<Vec3> mean_velocity_, source_;
+    std::vector<Vec3> mean_velocity_, source_, s_;
 };
 
 // ---- the reverse direction: cell-centred fields at points -------------------------------------

@@ -1,4 +1,5 @@
 #pragma once
+#include <grainflow/core/execution.hpp>
 #include <grainflow/fluid/linear_solver/stencil.hpp>
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/Sparse>
@@ -15,6 +16,9 @@ namespace grainflow::fluid::solvers {
 class EigenCG {
 public:
     static constexpr std::string_view name() { return "eigen-jacobi-cg"; }
+    /// The threads of its own residual products. Eigen's conjugate gradient on a lower-triangle
+    /// matrix runs serially whatever the context.
+    void set_execution(const ExecutionContext& e) { threads_ = e.thread_count(); }
 
     void setup(const StencilSystem& a) {
         fine_ = &a;
@@ -77,13 +81,14 @@ private:
     std::vector<double> ax_;
     double residual(const StencilSystem& a, std::span<const double> b, std::span<const double> x) {
         ax_.resize(b.size());
-        a.apply(x, ax_);
+        a.apply(x, ax_, threads_);
         double rr = 0.0;
         for (std::size_t i = 0; i < b.size(); ++i)
             if (a.active[i]) rr += (b[i] - ax_[i]) * (b[i] - ax_[i]);
         return std::sqrt(rr);
     }
     const StencilSystem* fine_ = nullptr;
+    int threads_ = ExecutionContext{}.thread_count();
     std::vector<Index> map_;
     Eigen::SparseMatrix<double, Eigen::RowMajor> mat_;
     using Cg = Eigen::ConjugateGradient<Eigen::SparseMatrix<double, Eigen::RowMajor>, Eigen::Lower | Eigen::Upper>;

@@ -1,5 +1,6 @@
 #pragma once
 #include <grainflow/core/error.hpp>
+#include <grainflow/core/execution.hpp>
 #include <grainflow/fluid/linear_solver/stencil.hpp>
 #include <algorithm>
 #include <cmath>
@@ -33,6 +34,8 @@ public:
     explicit Multigrid(MultigridSettings s) : settings(s) {}
 
     static constexpr std::string_view name() { return "multigrid-pcg"; }
+    /// The threads of its loops (the fluid solver gives it its own context).
+    void set_execution(const ExecutionContext& e) { threads_ = e.thread_count(); }
     int levels() const { return 1 + static_cast<int>(coarse_.size()); }
 
     void setup(const StencilSystem& a) {
@@ -92,13 +95,13 @@ public:
         if (fine_ != &a) setup(a);
         SolveStats st;
         const Index n = a.size();
-        a.apply(x, q_);
+        a.apply(x, q_, threads_);
         // ||r||^2 and sum r, in thread order (reproducible: core/ordered_sum.hpp).
         const auto r0 = ordered_sum<2>(n, n > 20000, [&](Index i, std::array<double, 2>& s) {
             r_[i] = a.active[i] ? b[i] - q_[i] : 0.0;
             s[0] += r_[i] * r_[i];
             s[1] += r_[i];
-        });
+        }, threads_);
         double rr = r0[0], rs = r0[1];
         const double target = std::max(c.tolerance * c.scale, c.relative_tolerance * std::sqrt(rr));
         st.initial_residual = std::sqrt(rr) / c.scale;
@@ -108,17 +111,17 @@ public:
             return st;
         }
         precondition(a, r_, z_);
-        double rz = fluid::detail::dot(r_, z_);
+        double rz = fluid::detail::dot(r_, z_, threads_);
         std::copy(z_.begin(), z_.end(), p_.begin());
         for (int it = 1; it <= c.max_iterations; ++it) {
-            a.apply(p_, q_);
-            const double alpha = rz / fluid::detail::dot(p_, q_);
+            a.apply(p_, q_, threads_);
+            const double alpha = rz / fluid::detail::dot(p_, q_, threads_);
             const auto ri = ordered_sum<2>(n, n > 20000, [&](Index i, std::array<double, 2>& s) {
                 x[i] += alpha * p_[i];
                 r_[i] -= alpha * q_[i];
                 s[0] += r_[i] * r_[i];
                 s[1] += r_[i];
-            });
+            }, threads_);
             rr = ri[0];
             rs = ri[1];
             st.iterations = it;
@@ -128,10 +131,10 @@ public:
                 break;
             }
             precondition(a, r_, z_);
-            const double rz_new = fluid::detail::dot(r_, z_);
+            const double rz_new = fluid::detail::dot(r_, z_, threads_);
             const double beta = rz_new / rz;
             rz = rz_new;
-#pragma omp parallel for schedule(static) if (n > 20000)
+#pragma omp parallel for schedule(static) if (n > 20000) num_threads(threads_)
             for (Index i = 0; i < n; ++i) p_[i] = z_[i] + beta * p_[i];
         }
         return st;
@@ -148,6 +151,7 @@ private:
         std::vector<double> x, r, res;
     };
     const StencilSystem* fine_ = nullptr;
+    int threads_ = ExecutionContext{}.thread_count();
     std::vector<Level> coarse_;
     std::vector<double> chol_, cb_;
     std::vector<double> r_, z_, p_, q_, res_;
@@ -159,7 +163,7 @@ private:
         const Index csy = c.nx, csz = static_cast<Index>(c.nx) * c.ny;
         // Each coarse cell gathers from its (up to) 8 children: the fine couplings crossing its +x,
         // +y, +z faces, and its children's boundary (Dirichlet) parts.
-#pragma omp parallel for schedule(static) if (f.size() > 20000)
+#pragma omp parallel for schedule(static) if (f.size() > 20000) num_threads(threads_)
         for (int kc = 0; kc < c.nz; ++kc)
             for (int jc = 0; jc < c.ny; ++jc)
                 for (int ic = 0; ic < c.nx; ++ic) {
@@ -190,7 +194,7 @@ private:
                     c.cy[C] = s * cy;
                     c.cz[C] = s * cz;
                 }
-#pragma omp parallel for schedule(static) if (f.size() > 20000)
+#pragma omp parallel for schedule(static) if (f.size() > 20000) num_threads(threads_)
         for (int k = 0; k < c.nz; ++k)
             for (int j = 0; j < c.ny; ++j)
                 for (int i = 0; i < c.nx; ++i) {
@@ -207,11 +211,11 @@ private:
                 }
     }
 
-    static void gauss_seidel(const StencilSystem& a, std::span<const double> b, std::span<double> x, int colour) {
+    void gauss_seidel(const StencilSystem& a, std::span<const double> b, std::span<double> x, int colour) {
         const int nx = a.nx, ny = a.ny, nz = a.nz;
         const Index sy = nx, sz = static_cast<Index>(nx) * ny;
         const double* zero = a.zero_row().data();
-#pragma omp parallel for schedule(static) if (a.size() > 20000)
+#pragma omp parallel for schedule(static) if (a.size() > 20000) num_threads(threads_)
         for (int k = 0; k < nz; ++k)
             for (int j = 0; j < ny; ++j) {
                 const Index row = sy * j + sz * k;
@@ -262,12 +266,12 @@ private:
             gauss_seidel(a, b, x, 0);
             gauss_seidel(a, b, x, 1);
         }
-        a.apply(x, res);
+        a.apply(x, res, threads_);
         auto& cl = coarse_[level];
         const int nx = a.nx, ny = a.ny, nz = a.nz;
         const int cnx = cl.a.nx, cny = cl.a.ny;
         // Restriction: each coarse cell sums the residuals of its children.
-#pragma omp parallel for schedule(static) if (n > 20000)
+#pragma omp parallel for schedule(static) if (n > 20000) num_threads(threads_)
         for (int kc = 0; kc < cl.a.nz; ++kc)
             for (int jc = 0; jc < cny; ++jc)
                 for (int ic = 0; ic < cnx; ++ic) {
@@ -281,7 +285,7 @@ private:
                     cl.r[ic + cnx * (jc + static_cast<Index>(cny) * kc)] = r;
                 }
         vcycle(level + 1, cl.a, cl.r, cl.x, cl.res);
-#pragma omp parallel for schedule(static) if (n > 20000)
+#pragma omp parallel for schedule(static) if (n > 20000) num_threads(threads_)
         for (int k = 0; k < nz; ++k)
             for (int j = 0; j < ny; ++j)
                 for (int i = 0; i < nx; ++i) {

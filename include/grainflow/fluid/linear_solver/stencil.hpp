@@ -32,10 +32,10 @@ struct StencilSystem {
         zeros_.assign(static_cast<std::size_t>(nx), 0.0);
     }
 
-    /// y = A x
-    void apply(std::span<const double> x, std::span<double> y) const {
+    /// y = A x, on `threads` threads (>= 1) when the system is large.
+    void apply(std::span<const double> x, std::span<double> y, int threads) const {
         const Index sy = nx, sz = static_cast<Index>(nx) * ny;
-#pragma omp parallel for schedule(static) if (nz * sz > 20000)
+#pragma omp parallel for schedule(static) if (nz * sz > 20000) num_threads(threads)
         for (int k = 0; k < nz; ++k)
             for (int j = 0; j < ny; ++j) {
                 const Index row = sy * j + sz * k;
@@ -91,10 +91,11 @@ struct SolveStats {
 };
 
 namespace detail {
-/// a . b, reproducible for a given thread count (core/ordered_sum.hpp).
-inline double dot(std::span<const double> a, std::span<const double> b) {
+/// a . b on `threads` threads, reproducible for a given thread count (core/ordered_sum.hpp).
+inline double dot(std::span<const double> a, std::span<const double> b, int threads) {
     const Index n = static_cast<Index>(a.size());
-    return ordered_sum<1>(n, n > 20000, [&](Index i, std::array<double, 1>& s) { s[0] += a[i] * b[i]; })[0];
+    return ordered_sum<1>(n, n > 20000, [&](Index i, std::array<double, 1>& s) { s[0] += a[i] * b[i]; },
+                          threads)[0];
 }
 }  // namespace detail
 
