@@ -47,7 +47,7 @@ int main(int argc, char** argv) try {
     dem::DemSolver<dem::HertzMindlin, dem::rolling::ConstantTorque> dem(std::move(bed), species, column,
                                                                        {.time_step = 5e-6});
     const double umf = correlations::wen_yu_umf(water, 3e-3, glass.density);  // of the small beads
-    Model model(std::move(dem), fluid::Grid(column, {13, 13, 47}), water,
+    Model model(std::move(dem), fluid::make_vans_piso(fluid::Grid(column, {13, 13, 47}), water), water,
                 {.superficial_velocity = us_over_umf * umf, .coupling_interval = 40});
 
     // Observers: the health checks after every coupling step, the pressure drop averaged over

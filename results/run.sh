@@ -8,7 +8,8 @@
 #   LIST=results/validation/khan/runs.txt RUNS=/work/runs/khan results/run.sh
 #
 # A run with a summary.json is finished; one with a checkpoint.h5 continues from it (--restart,
-# bit for bit as a straight run); any other starts from its command. A session that ends kills the
+# bit for bit as a straight run, with $RUNS/bin-<commit>/<program> if the run's start commit has
+# its programs kept there); any other starts from its command. A session that ends kills the
 # runs; the next one calls this again. --collect copies, per finished or partial run, command.txt
 # (the command without --out), the commit and thread count, summary.json, timeseries.csv and the
 # analysers' CSVs into <the list's folder>/<name>/, then writes sweep.csv and
@@ -35,8 +36,13 @@ run_one() {  # name program args...
     fi
     echo "$program $*" > "$dir/command.txt"
     if [ -f "$dir/checkpoint.h5" ]; then
-        echo "$name: continuing from its checkpoint to $end s"
-        "$bin/$program" --restart "$dir/checkpoint.h5" --end-time "$end" --threads 1 >> "$dir/log.txt" 2>&1
+        # A run continues with the programs of the commit it started at when they are kept in
+        # $RUNS/bin-<commit>/ (results/README.md says when that matters), else with $BIN's.
+        local exe=$bin/$program commit
+        commit=$(cat "$dir/commit.txt" 2>/dev/null)
+        [ -n "$commit" ] && [ -x "$runs/bin-${commit:0:7}/$program" ] && exe=$runs/bin-${commit:0:7}/$program
+        echo "$name: continuing from its checkpoint to $end s with $exe"
+        "$exe" --restart "$dir/checkpoint.h5" --end-time "$end" --threads 1 >> "$dir/log.txt" 2>&1
     else
         echo "$name: starting"
         (cd "$root" && git rev-parse HEAD) > "$dir/commit.txt"

@@ -113,8 +113,9 @@ TEST_CASE("run: a coupled model run with observers is the model stepped by hand,
     auto make = [&] {
         particles::ParticleSet bed = cpl_test::settled_box_bed();
         auto species = cpl_test::one_species(bed);
-        dem::DemSolver<> dem(std::move(bed), std::move(species), column, {.time_step = 5e-6, .threads = 1});
-        return Model(std::move(dem), fluid::Grid(column, {8, 8, 32}), media::water(), {.superficial_velocity = 0.05});
+        dem::DemSolver<> dem(std::move(bed), std::move(species), column, {.time_step = 5e-6, .execution = {1}});
+        auto fluid = fluid::make_vans_piso(fluid::Grid(column, {8, 8, 32}), media::water(), {.execution = {1}});
+        return Model(std::move(dem), std::move(fluid), media::water(), {.superficial_velocity = 0.05});
     };
     Model by_hand = make(), run = make();
     for (int s = 0; s < 12; ++s) by_hand.step();
