@@ -15,6 +15,11 @@
 #include <grainflow/dem/rolling/rolling.hpp>
 #include <grainflow/dem/time_step.hpp>
 #include <grainflow/dem/neighbor_list.hpp>
+#include <grainflow/dem/neighbor_search.hpp>
+#include <grainflow/dem/load_accumulation.hpp>
+#include <grainflow/dem/integrator.hpp>
+#include <grainflow/dem/contact_batches.hpp>
+#include <grainflow/dem/diagnostics.hpp>
 #include <grainflow/dem/dem_solver.hpp>
 #include <grainflow/dem/packing.hpp>
 #include <grainflow/io/atomic_file.hpp>

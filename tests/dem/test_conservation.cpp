@@ -99,7 +99,7 @@ void check_history_survives_resort(double rolling_friction) {
     if constexpr (dem::DemSolver<dem::HertzMindlin, Rolling>::rolling_has_history) REQUIRE(rolling_sum > 0.0);
     std::vector<std::uint32_t> reverse(q.size());
     for (std::size_t i = 0; i < q.size(); ++i) reverse[i] = static_cast<std::uint32_t>(q.size() - 1 - i);
-    dem.reorder_for_test(reverse);
+    dem::DemTestAccess::reorder(dem, reverse);
     double worst = 0.0, worst_torque = 0.0, scale = 0.0;
     for (std::size_t i = 0; i < q.size(); ++i) {
         worst = std::max(worst, (q.force[i] - f_before[q.id[i]]).norm());
@@ -109,7 +109,7 @@ void check_history_survives_resort(double rolling_friction) {
     CHECK(worst < 1e-12 * scale);
     CHECK(worst_torque < 1e-12 * scale);
     // The control: the same rebuild with the history wiped gives different forces and torques.
-    dem.clear_history_for_test();
+    dem::DemTestAccess::clear_history(dem);
     double changed = 0.0, changed_torque = 0.0;
     for (std::size_t i = 0; i < q.size(); ++i) {
         changed = std::max(changed, (q.force[i] - f_before[q.id[i]]).norm());
