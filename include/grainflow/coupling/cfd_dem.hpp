@@ -391,10 +391,9 @@ private:
                 const Vec3 drag = beta_[i] * (fluid_at_particle_[i] - p.velocity[i]);
                 p.drag_force[i] = drag;
                 const Vec3 total = drag - volume * gradp_at_particle_[i] - rho_f * volume * g;
-                // The DEM's current force holds the old fluid force; swap it for the new one so the
-                // next half-kick of velocity Verlet already sees it.
-                p.force[i] += total - p.fluid_force[i];
-                p.fluid_force[i] = total;
+                // Held by the DEM over the next Nc steps; its change goes into the DEM's current
+                // force at once, so the next half-kick of velocity Verlet already sees it.
+                dem_.set_external_force(i, total);
                 s[0] += drag.x();
                 s[1] += drag.y();
                 s[2] += drag.z();

@@ -55,8 +55,8 @@ struct DemTestAccess;
 
 /// Soft-sphere DEM of spheres in a column: velocity Verlet for translation and rotation, contact
 /// law and rolling resistance chosen at compile time, Verlet lists with a skin whose contact
-/// history survives rebuilds and spatial re-sorting. Forces on particles from outside the DEM
-/// (the fluid) are read from `particles().fluid_force` at every step.
+/// history survives rebuilds and spatial re-sorting. A force on the particles from outside the
+/// DEM (the fluid's) is held per particle (set_external_force) and added at every step.
 template <ContactLaw Law = HertzMindlin, RollingResistance Rolling = rolling::ConstantTorque>
 class DemSolver {
 public:
@@ -109,6 +109,17 @@ public:
     const VerletList<History>& neighbor_list() const { return search_.list(); }
     const LargePageVector<History>& wall_history() const { return search_.wall_history(); }
 
+    /// The external force on particle i (the fluid's, in the coupling), held over the following
+    /// steps until it is set again: every step's force starts from m g plus this one. Its change
+    /// is added to the current force (particles().force) at once, so that the next run's first
+    /// half-kick sees it, as if it had been held at the last force evaluation. Safe to call for
+    /// distinct particles from several threads. It is kept in particles().fluid_force.
+    void set_external_force(std::size_t i, const Vec3& f) {
+        p_.force[i] += f - p_.fluid_force[i];
+        p_.fluid_force[i] = f;
+    }
+    const Vec3& external_force(std::size_t i) const { return p_.fluid_force[i]; }
+
     /// Restart state (core/state.hpp): the particles in their current (spatially sorted) order,
     /// the clock, and the neighbour search's state (the Verlet list with its contact histories,
     /// the wall histories, the positions of the last list build, the build count). Restored, the
@@ -142,7 +153,7 @@ public:
     /// and the opening half-kick of the next use the same force and are one kick of dt in one
     /// pass over the particles (the result differs from `steps` single steps by rounding only).
     /// The run sums forces in its own padded loads: it reads the particle set's force and torque
-    /// first (the caller may have changed them, as the fluid coupling does) and writes them back
+    /// first (the caller may have changed them, as set_external_force does) and writes them back
     /// at the end.
     void run(std::uint64_t steps) {
         if (steps == 0) return;
@@ -158,7 +169,7 @@ public:
     }
 
     /// Recomputes forces and torques at the current state (after the caller changed velocities,
-    /// fluid forces or positions), advancing the contact histories over a step as a step's
+    /// external forces or positions), advancing the contact histories over a step as a step's
     /// force evaluation does. Rebuilds the list first when positions changed.
     void refresh(bool positions_changed = false) {
         if (positions_changed) rebuild();
