@@ -204,7 +204,7 @@ TEST_CASE("a changed external force enters the current force at once and is held
     p.add(Vec3(0.02, 0.0, 0.05), 1e-3, 2500, 0);
     for (int threads : {1, 2}) {
         auto s = settings(1e-6);
-        s.threads = threads;
+        s.execution.threads = threads;
         dem::DemSolver<> dem(p, glass_species(0.6), geometry::Column::box(0.1, 0.1, 0.1), s);
         const Vec3 f1(2e-3, -1e-3, 4e-3), f2(-1e-3, 3e-3, 1e-3);
         dem.set_external_force(1, f1);
