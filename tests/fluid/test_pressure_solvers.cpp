@@ -2,6 +2,13 @@
 // Eigen's Jacobi-preconditioned CG must give the same pressure, on a system shaped as the fluid
 // solver builds it (a cylinder cut out of a box of cells, face coefficients varying by a factor
 // of ten as af and K do in a bed, a fixed pressure at the outlet).
+//
+// GCC 12 with -march=native reports a false -Wmaybe-uninitialized in the AVX-512 reductions that
+// Eigen's ConjugateGradient inlines (as in bench_fluid); the location is the compiler's
+// intrinsics header, so only a pragma ahead of every include silences it.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <grainflow/core/random.hpp>
 #include <grainflow/fluid/linear_solver/eigen_cg.hpp>
 #include <grainflow/fluid/linear_solver/multigrid.hpp>
