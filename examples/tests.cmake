@@ -69,7 +69,7 @@ add_test(NAME "programs: water_bed summary holds the analysers' means"
          COMMAND ${CMAKE_COMMAND} -E cat ${_wb}/summary.json)
 set_tests_properties("programs: water_bed summary holds the analysers' means" PROPERTIES
   FIXTURES_REQUIRED water_bed_run
-  PASS_REGULAR_EXPRESSION "\"lacey_mean\".*\"msd_small_final\".*\"msd_large_final\".*\"fluid_velocity_fluctuation\".*\"coordination_mean_all\".*\"analysis_overhead_fraction\"")
+  PASS_REGULAR_EXPRESSION "\"lacey_mean\".*\"msd_small_final\".*\"msd_large_final\".*\"coordination_mean_all\".*\"fluid_velocity_fluctuation\".*\"large_layer_height_m\".*\"analysis_overhead_fraction\"")
 
 # air_bed: the same program with the other medium, without the analysers.
 add_test(NAME "programs: air_bed short run without analysers"

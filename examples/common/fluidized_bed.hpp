@@ -3,6 +3,7 @@
 // fluidize it with the chosen medium.
 #include "bed_model.hpp"
 #include <grainflow/app/options.hpp>
+#include <grainflow/io/checkpoint.hpp>
 #include <grainflow/media.hpp>
 #include <grainflow/particles/particle_set.hpp>
 #include <filesystem>
@@ -17,6 +18,9 @@ int run_fluidized_bed(int argc, char** argv, const char* name, const media::Flui
 
 /// The options of water_bed and air_bed.
 app::Options make_options(const char* name, const media::Fluid& default_medium);
+/// The options of a run continued with --restart: those of the run in the checkpoint, with the
+/// continuable ones (end time, output, threads, ...) as given now.
+app::Options continued_options(const app::Options& given, const char* name, const media::Fluid& medium);
 /// The model the options of water_bed or air_bed describe.
 BedModelSpec model_spec_from(const app::Options& opt, const media::Fluid& default_medium);
 
@@ -31,5 +35,7 @@ void refuse_run_options(const app::Options& given, const std::filesystem::path& 
                         std::initializer_list<std::string_view> extra = {});
 /// The particles of a checkpoint in its (spatially sorted) order.
 particles::ParticleSet particles_of_checkpoint(const std::filesystem::path& path);
+/// The same from a checkpoint being read.
+void read_checkpoint_particles(io::StateReader& r, particles::ParticleSet& bed);
 
 }  // namespace grainflow::programs

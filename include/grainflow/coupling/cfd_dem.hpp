@@ -126,6 +126,8 @@ class CfdDem {
 public:
     using Dem = dem::DemSolver<Law, Rolling>;
     using Mapping = void_fraction::ParticleMapping<Scheme>;
+    using Closure = Drag;         ///< the drag closure
+    using VoidFraction = Scheme;  ///< the void-fraction scheme
 
     /// The DEM and the fluid solver, both built outside; for the study's fluid,
     /// fluid::make_vans_piso(grid, medium, piso). The solver's density and viscosity must be the
