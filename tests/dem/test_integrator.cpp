@@ -7,7 +7,9 @@
 #include <catch2/catch.hpp>
 #include <grainflow/dem/integrator.hpp>
 #include <cmath>
+#include <fmt/core.h>
 #include <vector>
+#include <cstdint>
 
 using namespace grainflow;
 using grainflow::testing::glass_species;
@@ -222,5 +224,27 @@ TEST_CASE("a changed external force enters the current force at once and is held
         CHECK((q.velocity[1] - v0 - dv_expected).norm() < 1e-12 * dv_expected.norm());
         CHECK(q.force[0].norm() == 0.0);  // the other particle felt nothing
         CHECK(q.velocity[0].norm() == 0.0);
+    }
+}
+
+TEST_CASE("the DEM's clock is the step count times the step, not a sum of steps", "[dem][integrator]") {
+    // Summing 5e-6 s 22000 times gives 0.11000000000003962 s, which reached every output's time
+    // column. A step of 1 / 200000 s: t = n / 200000 exactly rounded, 0.11. A step that is no
+    // whole number's reciprocal (3e-6 s): t = n dt.
+    particles::ParticleSet p;
+    p.add(Vec3(0.0, 0.0, 0.05), 1e-3, 2500, 0);
+    for (const double dt : {5e-6, 3e-6}) {
+        const std::uint64_t steps = 22000;
+        double summed = 0.0;
+        for (std::uint64_t k = 0; k < steps; ++k) summed += dt;
+        const double product = static_cast<double>(steps) * dt;
+        REQUIRE(summed != product);  // the case tells the two clocks apart
+        dem::DemSolver<> dem(p, glass_species(0.6), geometry::Column::box(0.1, 0.1, 0.1), settings(dt));
+        dem.run(steps / 2);
+        dem.run(steps - steps / 2);
+        CHECK(dem.step_count() == steps);
+        CHECK(std::abs(dem.time() - product) <= 1e-16);  // n dt to its last bit
+        if (dt == 5e-6) CHECK(fmt::format("{}", dem.time()) == "0.11");
+        else CHECK(dem.time() == product);
     }
 }

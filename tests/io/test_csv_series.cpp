@@ -39,6 +39,23 @@ TEST_CASE("csv series: a restarted series equals the straight one line by line")
     CHECK_THROWS_WITH(io::CsvSeries(dir / "y.csv", {"t", "a"}), Catch::Contains("the first column must be 'time'"));
 }
 
+TEST_CASE("csv series: a row at the checkpoint's instant by a summed clock is kept by a step-count clock") {
+    // A run whose clock summed its steps wrote 0.11000000000003962 s for step 22000 of 5e-6 s;
+    // continued by a clock of t = n dt (0.11 s), that row is the checkpoint's own, not a later one.
+    const auto dir = scratch("csv_series_clock");
+    {
+        io::CsvSeries s{dir / "series.csv", {"time", "height"}};
+        s.append({0.10000000000003, 0.2});
+        s.append({0.11000000000003962, 0.3});
+        s.append({0.12000000000004, 0.4});  // after the checkpoint: dropped
+    }
+    io::CsvSeries s{dir / "series.csv", {"time", "height"}, io::SeriesMode::append, 0.11};
+    CHECK(s.rows() == 2);
+    CHECK(io::after_resume_time(0.11000000000003962, 0.11) == false);
+    CHECK(io::after_resume_time(0.110001, 0.11) == true);  // a microsecond later is later
+    CHECK(io::after_resume_time(1000.0 + 5e-7, 1000.0) == false);  // relative for long runs
+}
+
 TEST_CASE("atomic write: an interrupted HDF5 checkpoint leaves the previous checkpoint usable") {
     const auto dir = scratch("checkpoint");
     const auto target = dir / "checkpoint.h5";

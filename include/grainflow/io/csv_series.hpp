@@ -96,7 +96,7 @@ private:
                 if (ec != std::errc() || p != row.data() + comma)
                     grainflow::detail::fail("cannot continue CSV series '{}': line {} does not start with a time",
                                             path_.string(), line);
-                if (t > resume_time) break;  // rows after the restart state: dropped (times increase)
+                if (after_resume_time(t, resume_time)) break;  // rows after the restart state: dropped (times increase)
                 text_.append(row);
                 text_ += '\n';
                 last_time_ = t;

@@ -191,7 +191,7 @@ protected:
             for (const auto& [i, name] : groups) {
                 auto g = f.open_group(name);
                 const double t = g.template attribute<double>("time");
-                if (t > resume_time) {
+                if (after_resume_time(t, resume_time)) {
                     f.remove(name);  // written after the state the run continues from
                     continue;
                 }
