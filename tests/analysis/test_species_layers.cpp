@@ -85,6 +85,20 @@ TEST_CASE("species layers: an upper layer reaching into the lower one gives the 
     CHECK(restored.samples()[1].top == layers.samples()[1].top);
 }
 
+TEST_CASE("species layers: a bed of one species has its layer and no mixed zone", "[species_layers]") {
+    // A monodisperse bed: the programs give lower = upper = its species. Without the rule the
+    // mixed zone would be top - bottom, the whole bed (19.5 mm here).
+    particles::ParticleSet p;
+    add_lattice(p, 1.5e-3, 3e-3, 1.5e-3, 6, 0);
+    analysis::SpeciesLayers layers(column, {.species = 1, .lower_species = 0, .upper_species = 0, .slab = 0.5e-3});
+    layers.sample(0.0, p);
+    const auto& s = layers.samples().back();
+    const double top = 1.5e-3 + 5 * 3e-3 + edge_beyond_centres(1.5e-3, 3e-3, 0.05);
+    CHECK(s.top[0] == Approx(top).margin(0.5e-3));
+    CHECK(s.bottom[0] == 0.0);
+    CHECK(s.mixed_zone == 0.0);
+}
+
 TEST_CASE("species layers: bad parameters are refused with the value", "[species_layers]") {
     CHECK_THROWS_WITH(analysis::SpeciesLayers(column, {.species = 2, .lower_species = 2}),
                       Catch::Contains("lower species 2"));

@@ -77,7 +77,10 @@ public:
             s.bottom[sp] = bottom_of(z, phi, p.threshold);
         }
         s.total_height = BedHeight::evaluate(z, total, rule);
-        s.mixed_zone = std::max(0.0, s.top[p.lower_species] - s.bottom[p.upper_species]);
+        // One species (lower = upper, as a program sets for a monodisperse bed): nothing to mix.
+        s.mixed_zone = p.lower_species == p.upper_species
+                           ? 0.0
+                           : std::max(0.0, s.top[p.lower_species] - s.bottom[p.upper_species]);
         return s;
     }
 
