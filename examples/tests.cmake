@@ -204,3 +204,15 @@ if(NOT GRAINFLOW_SANITIZE)
   set_tests_properties("programs: first_bed" PROPERTIES TIMEOUT 120 ENVIRONMENT "OMP_NUM_THREADS=1"
                        PASS_REGULAR_EXPRESSION "\\((0\\.9[0-9]*|1\\.0[0-4][0-9]*) of it\\)")
 endif()
+
+# The coupling's run-time choices reach the model and the summary.
+add_test(NAME "programs: water_bed coupling choices" COMMAND water_bed ${_run_opts} --no-analyse
+         --void-fraction-rate off --fluid-sampling trilinear --difelice-reynolds interstitial --out ${_ex_work}/choices)
+set_tests_properties("programs: water_bed coupling choices" PROPERTIES FIXTURES_SETUP choices_run TIMEOUT 60)
+add_test(NAME "programs: water_bed coupling choices in the summary" COMMAND ${CMAKE_COMMAND} -E cat ${_ex_work}/choices/summary.json)
+set_tests_properties("programs: water_bed coupling choices in the summary" PROPERTIES FIXTURES_REQUIRED choices_run
+  PASS_REGULAR_EXPRESSION "\"drag_closure\": \"difelice\",[ \n]*\"difelice_reynolds\": \"interstitial\",[ \n]*\"void_fraction_rate\": \"off\",[ \n]*\"fluid_sampling\": \"trilinear\"")
+add_test(NAME "programs: water_bed refuses --difelice-reynolds with another closure"
+         COMMAND water_bed ${_run_opts} --drag beetstra --difelice-reynolds interstitial --dry-run)
+set_tests_properties("programs: water_bed refuses --difelice-reynolds with another closure" PROPERTIES
+  PASS_REGULAR_EXPRESSION "applies to --drag difelice only")

@@ -33,6 +33,8 @@ struct BedModelSpec {
     double max_courant = 0.5;
     int coupling_interval = 40;
     int threads = 0;  ///< of the DEM, the mapping and the fluid alike (one ExecutionContext); 0: all
+    coupling::VoidFractionRate void_fraction_rate = coupling::VoidFractionRate::solid_continuity;
+    coupling::FluidSampling fluid_sampling = coupling::FluidSampling::mapping_weights;
 };
 
 /// One species table entry per species of `bed`, all of `material` (the study's beads differ
@@ -68,6 +70,8 @@ BedModel<Drag, Scheme> make_bed_model(const BedModelSpec& spec, particles::Parti
     cs.coupling_interval = spec.coupling_interval;
     cs.inlet_ramp_time = spec.ramp_time;
     cs.max_courant = spec.max_courant;
+    cs.void_fraction_rate = spec.void_fraction_rate;
+    cs.fluid_sampling = spec.fluid_sampling;
     // The fluid's warning and error levels stay above the sub-step target (they are 0.6 and 1
     // for the default target of 0.5).
     fluid::PisoSettings piso;

@@ -186,6 +186,19 @@ void write_summary(const RunSpec& spec, const Model& model, const ProgramState& 
     // over the coupling steps of this process (a continued run counts from its restart).
     const auto& ms = model.mapping().stats();
     summary.set("void_fraction_scheme", std::string(Scheme::name));
+    // The run-time coupling choices (the compile-time ones: the drag closure and the scheme).
+    summary.set("drag_closure", std::string(Model::Closure::name));
+    if constexpr (std::is_same_v<typename Model::Closure, coupling::drag::DiFelice>)
+        summary.set("difelice_reynolds", std::string(model.drag().reynolds == coupling::drag::DiFelice::Reynolds::interstitial
+                                                         ? "interstitial"
+                                                         : "superficial"));
+    summary.set("void_fraction_rate", std::string(model.settings().void_fraction_rate == coupling::VoidFractionRate::direct ? "direct"
+                                                  : model.settings().void_fraction_rate == coupling::VoidFractionRate::off
+                                                      ? "off"
+                                                      : "solid-continuity"));
+    summary.set("fluid_sampling", std::string(model.settings().fluid_sampling == coupling::FluidSampling::trilinear
+                                                  ? "trilinear"
+                                                  : "mapping-weights"));
     if constexpr (std::is_same_v<Scheme, coupling::void_fraction::Spread>) {
         summary.set("spread_factor", model.mapping().scheme().spread_factor());
         summary.set("spread_above_diameter_over_cell", model.mapping().scheme().large_diameter_over_cell());
@@ -461,6 +474,10 @@ int run_fluidized_bed(int argc, char** argv, const char* name, const media::Flui
                 grainflow::detail::fail("--{} {} applies to --void-fraction spread only (this run has --void-fraction "
                                         "{}): leave it out, or choose the spread scheme",
                                         o, opt.real(o), opt.text("void-fraction"));
+        if (opt.given("difelice-reynolds") && opt.text("drag") != "difelice")
+            grainflow::detail::fail("--difelice-reynolds {} applies to --drag difelice only (this run has --drag {}): "
+                                    "leave it out, or choose difelice",
+                                    opt.text("difelice-reynolds"), opt.text("drag"));
         if (opt.flag("dry-run")) {
             fmt::print("{}: grid {}x{}x{}\n", name, spec.cells[0], spec.cells[1], spec.cells[2]);
             fmt::print("{}: options checked (Us {:.4g} m/s = {:.3g} Umf, end time {} s, out {}); --dry-run: nothing run\n",
@@ -496,7 +513,11 @@ int run_fluidized_bed(int argc, char** argv, const char* name, const media::Flui
             return fluidize(spec, std::move(bed), drag, coupling::void_fraction::Centre{});
         };
         const std::string& drag = opt.text("drag");
-        if (drag == "difelice") return with_scheme(coupling::drag::DiFelice{});
+        if (drag == "difelice") {
+            coupling::drag::DiFelice d;
+            if (opt.text("difelice-reynolds") == "interstitial") d.reynolds = coupling::drag::DiFelice::Reynolds::interstitial;
+            return with_scheme(d);
+        }
         if (drag == "huilin-gidaspow") return with_scheme(coupling::drag::HuilinGidaspow{});
         if (drag == "beetstra") return with_scheme(coupling::drag::Beetstra{});
         if (drag == "koch-hill") return with_scheme(coupling::drag::KochHill{});

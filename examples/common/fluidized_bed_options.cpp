@@ -66,6 +66,15 @@ app::Options make_options(const char* name, const media::Fluid& default_medium) 
     opt.add_double("spread-factor", 1.8,
                    "with --void-fraction spread: the kernel's half-width over the particle radius (capped at 2.45 cells)",
                    {.min = 1.0, .max = 10.0});
+    opt.add_choice("void-fraction-rate", "solid-continuity", {"solid-continuity", "direct", "off"},
+                   "d af/dt of the fluid's continuity equation: from the solid continuity equation (smooth), the "
+                   "mapped af's change over a step, or none (CFDEMcoupling's default); theory.md");
+    opt.add_choice("fluid-sampling", "mapping-weights", {"mapping-weights", "trilinear"},
+                   "where a particle reads the fluid velocity and grad p: through the mapping's own weights (the "
+                   "drag the fluid feels is then the particles'), or trilinear at its centre");
+    opt.add_choice("difelice-reynolds", "superficial", {"superficial", "interstitial"},
+                   "with --drag difelice: the particle Reynolds number from the superficial slip af |u - v| (the "
+                   "study's) or the interstitial |u - v|");
     opt.add_double("rho-f", default_medium.density, "fluid density [kg/m3]", {.min = 0.0, .min_open = true, .max = 3e4});
     opt.add_double("mu-f", default_medium.viscosity, "fluid dynamic viscosity [Pa s]", {.min = 0.0, .min_open = true, .max = 100.0});
     opt.add_int("threads", 0, "OpenMP threads (0: all cores)", {.min = 0, .max = 1024});
@@ -179,6 +188,12 @@ BedModelSpec model_spec_from(const app::Options& opt, const media::Fluid& defaul
     spec.threads = static_cast<int>(opt.integer("threads"));
     spec.ramp_time = opt.real("ramp-time");
     spec.max_courant = opt.real("max-courant");
+    const std::string& rate = opt.text("void-fraction-rate");
+    spec.void_fraction_rate = rate == "direct" ? coupling::VoidFractionRate::direct
+                              : rate == "off"  ? coupling::VoidFractionRate::off
+                                               : coupling::VoidFractionRate::solid_continuity;
+    spec.fluid_sampling = opt.text("fluid-sampling") == "trilinear" ? coupling::FluidSampling::trilinear
+                                                                    : coupling::FluidSampling::mapping_weights;
     return spec;
 }
 
