@@ -59,6 +59,7 @@ set(_wb_files ${_wb}/summary.json ${_wb}/timeseries.csv ${_wb}/pressure_drop.csv
     ${_wb}/lacey_5mm.csv ${_wb}/lacey_7p5mm.csv ${_wb}/lacey_10mm.csv ${_wb}/msd.csv ${_wb}/trajectories.csv
     ${_wb}/coordination_number.csv ${_wb}/contact_force_pdf.csv ${_wb}/drag_force_pdf.csv ${_wb}/radial_profile.csv
     ${_wb}/axial_profile.csv ${_wb}/fluid_velocity_fluctuation.csv ${_wb}/mid_plane.csv ${_wb}/species_layers.csv
+    ${_wb}/time_average.csv ${_wb}/time_average.h5 ${_wb}/time_average.xdmf
     ${_wb}/particles.h5
     ${_wb}/fluid.h5)
 string(REPLACE ";" "|" _wb_files "${_wb_files}")

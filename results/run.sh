@@ -63,7 +63,7 @@ collect() {
         echo 1 > "$dest/threads.txt"
         for f in summary.json timeseries.csv bed_height.csv force_balance.csv msd.csv lacey_5mm.csv lacey_7p5mm.csv \
                  lacey_10mm.csv radial_profile.csv axial_profile.csv trajectories.csv \
-                 fluid_velocity_fluctuation.csv mid_plane.csv species_layers.csv contact_force_pdf*.csv drag_force_pdf*.csv; do
+                 fluid_velocity_fluctuation.csv mid_plane.csv species_layers.csv time_average.csv contact_force_pdf*.csv drag_force_pdf*.csv; do
             for g in "$dir"/$f; do [ -f "$g" ] && cp "$g" "$dest/"; done
         done
         # The coordination-number PDFs of every sample: those every 0.1 s and at the study's PDF

@@ -61,6 +61,7 @@ struct CheckpointStart {
     particles::ParticleSet bed;
     ProgramState program;
     bool species_layers = false;  ///< written by a program that had the species-layer analyser
+    bool time_average = false;    ///< ... and the time-averaged fields
 };
 
 CheckpointStart read_checkpoint_start(const std::filesystem::path& path) {
@@ -68,6 +69,7 @@ CheckpointStart read_checkpoint_start(const std::filesystem::path& path) {
     io::read_checkpoint(path, [&](io::StateReader& r) {
         state::visit_nested(r, "program", s.program);
         s.species_layers = r.has("analysis/species_layers/samples");
+        s.time_average = r.has("analysis/time_average/instants");
         read_checkpoint_particles(r, s.bed);
     });
     return s;
@@ -237,12 +239,13 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     const bool restart = !spec.restart.empty();
     const auto& as = spec.analysis;
     ProgramState ps;
-    bool species_layers = true;
+    bool species_layers = true, time_average = true;
     if (restart) {
         auto start = read_checkpoint_start(spec.restart);
         bed = std::move(start.bed);
         ps = std::move(start.program);
         species_layers = start.species_layers;
+        time_average = start.time_average;
     } else {
         ps.arguments = spec.arguments;
         ps.particles_initial = bed.size();
@@ -264,9 +267,11 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     if (as.enabled) {
         an.emplace(RunAnalysers::Setup{.spec = spec, .program = ps, .grid = model.fluid().grid(),
                                        .gravity = model.dem().settings().gravity, .species = roles,
-                                       .min_radius = p.min_radius(), .species_layers = species_layers});
-        if (!species_layers)
-            fmt::print("  species_layers.csv: off in this run (its checkpoint was written before the analyser existed)\n");
+                                       .min_radius = p.min_radius(), .species_layers = species_layers,
+                                       .time_average = time_average});
+        for (auto [off, what] : {std::pair{!species_layers, "species_layers.csv"},
+                                 std::pair{!time_average, "time_average.csv and .h5"}})
+            if (off) fmt::print("  {}: off in this run (its checkpoint was written before the analyser existed)\n", what);
     }
     BedMeasures measures{analysis::PressureDrop({.t_start = ps.average_from}), analysis::PressureDrop({.t_start = ps.average_from}),
                          analysis::BedHeight({.threshold = as.bed_threshold})};
@@ -391,6 +396,7 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
         [&](const Model&, const coupling::RunPoint&) {
             const auto tc = clock::now();
             write_checkpoint(checkpoint_path);
+            if (an) an->write_fields(spec.out);
             rw.output += seconds_since(tc);
         },
         restart ? model.time() : -1.0);
@@ -426,7 +432,10 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
         return 0;
     }
     const double wall = seconds_since(wall_start);
-    if (an) an->write(spec.out);
+    if (an) {
+        an->write(spec.out);
+        an->write_fields(spec.out);
+    }
     measures.write(spec.out);
     write_summary(spec, model, ps, measures, an ? &*an : nullptr, health, weight, start_time, wall, rw);
     const double analyser_wall = (an ? an->wall_seconds : 0.0) + rw.bed;
@@ -435,6 +444,7 @@ int fluidize(const RunSpec& spec, particles::ParticleSet bed, Drag drag, Scheme 
     std::string files;
     if (an)
         for (const auto& f : an->csv_files()) files += ", " + f;
+    if (an && an->time_average) files += ", time_average.h5/.xdmf";
     fmt::print("results in {}: timeseries.csv, summary.json, pressure_drop.csv, bed_height.csv{}, particles.h5/.xdmf, "
                "fluid.h5/.xdmf\n",
                spec.out.string(), files);

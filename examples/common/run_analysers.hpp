@@ -11,6 +11,8 @@
 #include <grainflow/analysis/msd.hpp>
 #include <grainflow/analysis/profiles.hpp>
 #include <grainflow/analysis/species_layers.hpp>
+#include <grainflow/analysis/time_average.hpp>
+#include <grainflow/analysis/time_average_output.hpp>
 #include <grainflow/core/state.hpp>
 #include <grainflow/fluid/grid.hpp>
 #include <grainflow/io/summary_json.hpp>
@@ -101,8 +103,10 @@ struct RunAnalysers {
         SpeciesRoles species;
         double min_radius = 0.0;  ///< of the bed: the slabs of the species layers are this thick
         /// False in a run continued from a checkpoint written before the species-layer analyser
-        /// existed (it has no history to continue): the analyser is then off.
+        /// existed (it has no history to continue): the analyser is then off. The same for the
+        /// time-averaged fields.
         bool species_layers = true;
+        bool time_average = true;
     };
 
     std::vector<analysis::LaceyMixingIndex> lacey;
@@ -118,6 +122,7 @@ struct RunAnalysers {
     std::optional<analysis::MidPlane> mid_plane;
     std::optional<analysis::VerticalForceBalance> force_balance;
     std::optional<analysis::SpeciesLayers> species_layers;
+    std::optional<analysis::TimeAveragedFields> time_average;
     std::vector<analysis::ContactForcePdf> contact_pdf_at;  ///< one per --pdf-times instant
     std::vector<analysis::DragForcePdf> drag_pdf_at;
     std::vector<double> coordination_times;
@@ -162,6 +167,9 @@ struct RunAnalysers {
                                                                            .slab = s.min_radius,
                                                                            .threshold = as.bed_threshold,
                                                                            .t_start = average_from});
+        // The time-averaged fields over the window, sampled with the other analysers.
+        if (s.time_average)
+            time_average.emplace(s.grid, analysis::TimeAveragedFields::Params{.t_start = average_from, .interval = as.every});
         // An instant's PDF is one sample: the window [t, t] (t on the sampling grid, checked with the options).
         for (double t : as.pdf_times) {
             contact_pdf_at.emplace_back(analysis::ContactForcePdf::Params{.bins = as.pdf_bins, .t_start = t, .t_end = t, .gravity = g});
@@ -195,6 +203,8 @@ struct RunAnalysers {
                 a.sample(t, model.fluid());
             } else if constexpr (std::is_same_v<A, analysis::MidPlane>) {
                 a.sample(t, model.fluid(), p);
+            } else if constexpr (std::is_same_v<A, analysis::TimeAveragedFields>) {
+                a.sample(t, model.fluid(), model.mapping().particle_velocity());
             } else if constexpr (std::is_same_v<A, analysis::VerticalForceBalance>) {
                 const auto& dem = model.dem();
                 double side = 0.0;  // walls: floor, lid, then the sides
@@ -221,6 +231,11 @@ struct RunAnalysers {
 
     void write(const std::filesystem::path& dir) const {
         for_each_analyser([&](const std::string&, const std::string& csv, const auto& a) { a.write_csv(dir / (csv + ".csv")); });
+    }
+    /// The fields on the grid (time_average.h5/.xdmf), larger than the CSVs: written at
+    /// checkpoints and at the end, not with every snapshot.
+    void write_fields(const std::filesystem::path& dir) const {
+        if (time_average) analysis::write_time_average(*time_average, dir / "time_average");
     }
     /// The CSV files write() writes, for the program's closing line.
     std::vector<std::string> csv_files() const {
@@ -256,6 +271,10 @@ struct RunAnalysers {
             } else if constexpr (std::is_same_v<A, analysis::MidPlane>) summary.set("mid_plane_snapshots", a.snapshots());
             else if constexpr (std::is_same_v<A, analysis::VerticalForceBalance>) summarize_force_balance(summary, a);
             else if constexpr (std::is_same_v<A, analysis::SpeciesLayers>) summarize_species_layers(summary, a);
+            else if constexpr (std::is_same_v<A, analysis::TimeAveragedFields>) {
+                summary.set("time_average_from_s", a.params().t_start);
+                summary.set("time_average_instants", a.instants());
+            }
         });
     }
 
@@ -280,6 +299,7 @@ private:
         optional("mid_plane", self.mid_plane);
         optional("force_balance", self.force_balance);
         optional("species_layers", self.species_layers);
+        optional("time_average", self.time_average);  // its CSV is the axial profile; the fields: write_fields
         for (auto& a : self.contact_pdf_at) {
             const std::string tag = "contact_force_pdf_" + time_tag(a.params().t_start);
             f(tag, tag, a);

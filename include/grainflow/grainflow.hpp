@@ -70,6 +70,7 @@
 #include <grainflow/coupling/void_fraction/spread.hpp>
 // Analysers of the fluid fields (they need the grid)
 #include <grainflow/analysis/mid_plane.hpp>
+#include <grainflow/analysis/time_average.hpp>
 #include <grainflow/analysis/fluid_fluctuation.hpp>
 // The coupled model and its run loop
 #include <grainflow/coupling/cfd_dem.hpp>

@@ -4,3 +4,5 @@
 #include <grainflow/grainflow.hpp>
 #include <grainflow/io/hdf5.hpp>
 #include <grainflow/io/xdmf.hpp>
+#include <grainflow/fluid/field_output.hpp>
+#include <grainflow/analysis/time_average_output.hpp>

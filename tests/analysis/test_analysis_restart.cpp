@@ -12,6 +12,7 @@
 #include <grainflow/analysis/msd.hpp>
 #include <grainflow/analysis/pressure_drop.hpp>
 #include <grainflow/analysis/profiles.hpp>
+#include <grainflow/analysis/time_average.hpp>
 #include <grainflow/analysis/umf_tangent.hpp>
 #include <grainflow/core/random.hpp>
 #include <grainflow/fluid/fields.hpp>
@@ -147,6 +148,7 @@ struct FakeFluid {
     const fluid::Grid& grid() const { return g; }
     const fluid::FluidFields& fields() const { return f; }
     Vec3 cell_velocity(int i, int j, int k) const { return u[static_cast<std::size_t>(g.index(i, j, k))]; }
+    void cell_velocities(std::vector<Vec3>& out) const { out = u; }
 };
 
 const auto column = geometry::Column::box(0.04, 0.04, 0.08);
@@ -211,6 +213,30 @@ TEST_CASE("analysis restart: fluid velocity fluctuation on the mid-plane, betwee
                 CHECK(same(a.cell_mean(c), b.cell_mean(c)));
                 CHECK(same(a.cell_rms(c), b.cell_rms(c)));
             }
+            for (double t : {0.39, 0.42, 0.45}) CHECK(a.due(t) == b.due(t));
+        });
+}
+
+TEST_CASE("analysis restart: time-averaged fields, between sampled instants") {
+    FakeFluid fluid(fluid::Grid(geometry::Column::box(0.03, 0.03, 0.04), {3, 3, 4}));
+    std::vector<Vec3> solids(static_cast<std::size_t>(fluid.g.size()));
+    const analysis::TimeAveragedFields::Params params{.t_start = 0.05, .t_end = 0.6, .interval = 0.1};
+    auto feed = [&](analysis::TimeAveragedFields& a, int k) {
+        fluid.set(k);
+        Random rng(5000 + static_cast<std::uint64_t>(k));
+        for (auto& v : solids) v = Vec3(rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(-0.2, 0.2));
+        a.sample(0.03 * k, fluid, solids);
+    };
+    round_trip(
+        "time_average", [&] { return analysis::TimeAveragedFields(fluid.grid(), params); }, feed, 13,
+        [](const analysis::TimeAveragedFields& a, const analysis::TimeAveragedFields& b) {
+            CHECK(same(a.times(), b.times()));
+            const auto ma = a.arrays(), mb = b.arrays();
+            CHECK(same(ma.void_fraction, mb.void_fraction));
+            CHECK(same(ma.fluid_velocity, mb.fluid_velocity));
+            CHECK(same(ma.fluid_rms, mb.fluid_rms));
+            CHECK(same(ma.solids_velocity, mb.solids_velocity));
+            CHECK(same(ma.solids_rms, mb.solids_rms));
             for (double t : {0.39, 0.42, 0.45}) CHECK(a.due(t) == b.due(t));
         });
 }

@@ -3,6 +3,8 @@
 #include <grainflow/analysis/force_pdf.hpp>
 #include <grainflow/analysis/mid_plane.hpp>
 #include <grainflow/analysis/pressure_drop.hpp>
+#include <grainflow/analysis/time_average.hpp>
+#include <grainflow/analysis/time_average_output.hpp>
 #include <grainflow/core/random.hpp>
 #include <grainflow/fluid/vans_piso.hpp>
 #include <cmath>
@@ -15,6 +17,7 @@ using namespace grainflow;
 static_assert(analysis::Analyser<analysis::PressureDrop>);
 static_assert(analysis::Analyser<analysis::FluidVelocityFluctuation>);
 static_assert(analysis::Analyser<analysis::MidPlane>);
+static_assert(analysis::Analyser<analysis::TimeAveragedFields>);
 static_assert(analysis::ParticleAnalyser<analysis::ContactForcePdf>);
 static_assert(analysis::ParticleAnalyser<analysis::DragForcePdf>);
 
@@ -31,6 +34,7 @@ struct FakeFluid {
     const fluid::Grid& grid() const { return g; }
     const fluid::FluidFields& fields() const { return f; }
     Vec3 cell_velocity(int i, int j, int k) const { return u[static_cast<std::size_t>(g.index(i, j, k))]; }
+    void cell_velocities(std::vector<Vec3>& out) const { out = u; }
     double mean_pressure_at(double z) const { return p0 - dpdz * z; }
 };
 
@@ -253,4 +257,75 @@ TEST_CASE("drag-force and contact-force PDFs per species are normalised to 1") {
     CHECK(text.rfind("species,force_lo_n,force_hi_n,force_centre_n,count,pdf_per_n,overflow\n", 0) == 0);
     CHECK(std::count(text.begin(), text.end(), '\n') == 1 + 3 * 40);
     CHECK_THROWS_WITH(analysis::DragForcePdf({.bins = 0}), Catch::Contains("at least 1 bin"));
+}
+
+TEST_CASE("time-averaged fields: means and RMS of synthetic fields, the solids velocity weighted by solids") {
+    // 4 x 3 x 5 cells. Instants every 0.5 s from t = 1 (calls every 0.1 s) to 5.5 s: 10 instants,
+    // alternating s = +1, -1. Cell c: af = 0.6 + 0.2 s (mean 0.6), u = U_c + A_c s (mean U_c,
+    // RMS |A_c| per component), v = V_c when s = +1 (solids fraction 0.2) and 2 V_c when s = -1
+    // (solids fraction 0.6): the solids-weighted mean is (0.2 V + 0.6 2V) / 0.8 = 1.75 V and the
+    // weighted RMS sqrt((0.2 V^2 + 0.6 (2V)^2) / 0.8 - (1.75 V)^2) = sqrt(3) / 4 |V|.
+    const auto column = geometry::Column::box(0.04, 0.03, 0.05);
+    fluid::Grid grid(column, {4, 3, 5});
+    FakeFluid fluid(grid);
+    const auto n = static_cast<std::size_t>(grid.size());
+    std::vector<Vec3> solids(n);
+    auto U = [](std::size_t c) { return Vec3(0.01 * c, -0.02, 0.1 + 0.001 * c); };
+    auto A = [](std::size_t c) { return Vec3(0.003, 0.001 * (c % 3), -0.02); };
+    auto V = [](std::size_t c) { return Vec3(0.0, 0.005, -0.01 * (1 + c % 4)); };
+    analysis::TimeAveragedFields avg(grid, {.t_start = 1.0, .t_end = 5.5, .interval = 0.5});
+    int instant = 0;
+    for (int step = 0; step <= 80; ++step) {
+        const double t = 0.1 * step;
+        const bool due = avg.due(t);
+        const double s = instant % 2 == 0 ? 1.0 : -1.0;
+        for (std::size_t c = 0; c < n; ++c) {
+            fluid.f.void_fraction[c] = 0.6 + 0.2 * s;
+            fluid.u[c] = U(c) + s * A(c);
+            solids[c] = s > 0 ? V(c) : Vec3(2.0 * V(c));
+        }
+        avg.sample(t, fluid, solids);
+        if (due) ++instant;
+    }
+    REQUIRE(avg.instants() == 10);
+    CHECK(avg.times().front() == Approx(1.0));
+    CHECK(avg.times().back() == Approx(5.5));
+    for (std::size_t c = 0; c < n; ++c) {
+        const auto m = avg.cell(c);
+        CHECK(m.void_fraction == Approx(0.6).epsilon(1e-12));
+        for (int a = 0; a < 3; ++a) {
+            CHECK(m.fluid_velocity[a] == Approx(U(c)[a]).margin(1e-14));
+            CHECK(m.fluid_rms[a] == Approx(std::abs(A(c)[a])).margin(1e-9));
+            CHECK(m.solids_velocity[a] == Approx(1.75 * V(c)[a]).margin(1e-14));
+            CHECK(m.solids_rms[a] == Approx(std::sqrt(3.0) / 4.0 * std::abs(V(c)[a])).margin(1e-9));
+        }
+    }
+
+    // The axial profile CSV: one row per layer, the layer means.
+    const auto dir = tmp_dir("time_average");
+    avg.write_csv(dir / "time_average.csv");
+    const auto text = slurp(dir / "time_average.csv");
+    CHECK(text.rfind("z_m,instants,void_fraction_mean,", 0) == 0);
+    CHECK(std::count(text.begin(), text.end(), '\n') == 1 + 5);
+
+    // The HDF5 file ParaView opens: the five fields on the grid, its origin and spacing.
+    analysis::write_time_average(avg, dir / "time_average");
+    CHECK(std::filesystem::exists(dir / "time_average.xdmf"));
+    CHECK_FALSE(std::filesystem::exists(dir / "time_average.writing"));
+    const auto file = io::h5::File::open(dir / "time_average.h5");
+    CHECK(file.attribute<double>("spacing_x") == Approx(0.01));
+    CHECK(file.attribute<double>("origin_z") == Approx(0.0));
+    CHECK(file.attribute<std::uint64_t>("instants") == 10u);
+    const auto xdmf = slurp(dir / "time_average.xdmf");
+    for (const char* name : {"void_fraction_mean", "fluid_velocity_mean", "solids_velocity_mean", "fluid_velocity_rms",
+                             "solids_velocity_rms"})
+        CHECK(xdmf.find(name) != std::string::npos);
+
+    // A cell that never held solid: mean and RMS 0, not NaN.
+    analysis::TimeAveragedFields empty(grid, {});
+    for (auto& a : fluid.f.void_fraction) a = 1.0;
+    avg.sample(0.0, fluid, solids);
+    empty.sample(0.0, fluid, solids);
+    CHECK(empty.cell(0).solids_velocity == Vec3::Zero());
+    CHECK(empty.cell(0).solids_rms == Vec3::Zero());
 }
