@@ -47,7 +47,7 @@ int main(int argc, char** argv) {
             material = app::material_from(run);
             packing = programs::particles_of_checkpoint(restart);
         }
-        const particles::SpeciesTable species = programs::species_of(packing, material);
+        const dem::SpeciesTable<> species = programs::species_of(packing, material);
         dem::DemSettings s;
         s.time_step = opt.real("dt");
         s.execution.threads = static_cast<int>(opt.integer("threads"));

@@ -43,7 +43,7 @@ int main(int argc, char** argv) try {
     fmt::print("first_bed: {} beads settled in {:.2f} s, bed {:.4f} m high\n", settled.particles,
                settled.settle_time, settled.bed_height);
 
-    const particles::SpeciesTable species({glass, glass}, glass);  // species 0 small, 1 large; walls
+    const dem::SpeciesTable<> species({glass, glass}, glass);  // species 0 small, 1 large; walls
     dem::DemSolver<dem::HertzMindlin, dem::rolling::ConstantTorque> dem(std::move(bed), species, column,
                                                                        {.time_step = 5e-6});
     const double umf = correlations::wen_yu_umf(water, 3e-3, glass.density);  // of the small beads

@@ -37,7 +37,7 @@ int main(int argc, char** argv) {
 
         const particles::Material& m = spec.material;
         const double dt_r = dem::rayleigh_time_step(m, 0.5 * spec.small.diameter);
-        const auto pc = particles::mix(m, m);
+        const auto pc = dem::HertzMindlin::Coefficients::mix(m, m).normal;
         const double r_small = 0.5 * spec.small.diameter;
         const double m_small = m.density * sphere_volume(r_small);
         fmt::print("settle_bed: {} ; {} kg of {} mm above {} kg of {} mm, density {} kg/m3\n", column.describe(),

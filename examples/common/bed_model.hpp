@@ -37,10 +37,10 @@ struct BedModelSpec {
 
 /// One species table entry per species of `bed`, all of `material` (the study's beads differ
 /// only in size).
-inline particles::SpeciesTable species_of(const particles::ParticleSet& bed, const particles::Material& material) {
+inline dem::SpeciesTable<> species_of(const particles::ParticleSet& bed, const particles::Material& material) {
     std::uint32_t nspecies = 1;
     for (auto s : bed.species) nspecies = std::max(nspecies, s + 1);
-    return particles::SpeciesTable(std::vector<particles::Material>(nspecies, material), material);
+    return dem::SpeciesTable<>(std::vector<particles::Material>(nspecies, material), material);
 }
 
 /// The fluid Courant number at which a run stops: 1 for the default sub-step target of 0.5, twice

@@ -16,19 +16,6 @@ TEST_CASE("cylinder column has the open cross-section pi D^2/4 and three walls")
     CHECK_THROWS_WITH(geometry::Column::cylinder(-1.0, 0.45), Catch::Contains("column diameter = -1"));
 }
 
-TEST_CASE("Hertz pair coefficients follow the LIGGGHTS mixing rules") {
-    particles::Material glass;
-    auto c = particles::mix(glass, glass);
-    const double e = glass.youngs_modulus, nu = glass.poisson_ratio;
-    CHECK(c.effective_youngs == Approx(e / (2 * (1 - nu * nu))).epsilon(1e-14));
-    CHECK(c.effective_shear == Approx(e / (4 * (2 - nu) * (1 + nu))).epsilon(1e-14));
-    // beta(e) = ln e / sqrt(ln^2 e + pi^2); e = 0.6 gives -0.160493
-    CHECK(c.damping_beta == Approx(-0.1604930).epsilon(1e-6));
-    glass.restitution = 1.5;
-    CHECK_THROWS_WITH(particles::SpeciesTable(std::vector<particles::Material>{glass}),
-                      Catch::Contains("coefficient of restitution = 1.5"));
-}
-
 TEST_CASE("particle set fields permute together") {
     particles::ParticleSet p;
     p.add({0, 0, 1}, 1e-3, 2230, 0);

@@ -19,10 +19,10 @@ using namespace grainflow;
 template <class Drag, class Scheme = coupling::void_fraction::Divided>
 using Model = coupling::CfdDem<fluid::VansPiso<>, dem::HertzMindlin, dem::rolling::ConstantTorque, Drag, Scheme>;
 
-inline particles::SpeciesTable one_species(const particles::ParticleSet& p, const particles::Material& m = {}) {
+inline dem::SpeciesTable<> one_species(const particles::ParticleSet& p, const particles::Material& m = {}) {
     std::uint32_t n = 1;
     for (auto s : p.species) n = std::max(n, s + 1);
-    return particles::SpeciesTable(std::vector<particles::Material>(n, m), m);
+    return dem::SpeciesTable<>(std::vector<particles::Material>(n, m), m);
 }
 
 /// A small settled packing in a box column, settled once per process and reused (settling is

@@ -27,12 +27,13 @@ struct DemTestAccess {
 
 namespace grainflow::testing {
 
-inline particles::SpeciesTable glass_species(double restitution, double friction = 0.3, double rolling = 0.0) {
+template <class Law = dem::HertzMindlin, class Rolling = dem::rolling::ConstantTorque>
+dem::SpeciesTable<Law, Rolling> glass_species(double restitution, double friction = 0.3, double rolling = 0.0) {
     particles::Material m;
     m.restitution = restitution;
     m.friction = friction;
     m.rolling_friction = rolling;
-    return particles::SpeciesTable(std::vector<particles::Material>{m}, m);
+    return dem::SpeciesTable<Law, Rolling>(std::vector<particles::Material>{m}, m);
 }
 
 inline dem::DemSettings settings(double dt, Vec3 gravity = Vec3::Zero()) {

@@ -21,13 +21,13 @@ double total_energy(const Dem& dem) {
     const auto& p = dem.particles();
     double e = p.kinetic_energy();
     for (std::size_t i = 0; i < p.size(); ++i) e += p.mass[i] * standard_gravity * p.position[i].z();
-    const double estar = dem.species().pair(0, 0).effective_youngs;
+    const double estar = dem.species().pair(0, 0).contact.normal.effective_youngs;
     dem.for_each_contact([&](std::size_t i, std::size_t j, const dem::ContactResult&) {
         const double overlap = p.radius[i] + p.radius[j] - (p.position[i] - p.position[j]).norm();
         const double reff = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
         e += 8.0 / 15.0 * estar * std::sqrt(reff) * std::pow(overlap, 2.5);
     });
-    const double estar_wall = dem.species().wall(0).effective_youngs;
+    const double estar_wall = dem.species().wall(0).contact.normal.effective_youngs;
     const auto box = dem.column().bounding_box();
     for (std::size_t i = 0; i < p.size(); ++i) {
         const double r = p.radius[i];
@@ -79,7 +79,7 @@ void check_history_survives_resort(double rolling_friction) {
                        1.6e-3 + 3.2e-3 * k},
                       r, 2230.0, 0);
     auto s = settings(5e-6, gravity_vector());
-    dem::DemSolver<dem::HertzMindlin, Rolling> dem(p, glass_species(0.6, 0.5, rolling_friction),
+    dem::DemSolver<dem::HertzMindlin, Rolling> dem(p, glass_species<dem::HertzMindlin, Rolling>(0.6, 0.5, rolling_friction),
                                                    geometry::Column::box(0.02, 0.02, 0.03), s);
     dem.run(60000);  // settle 0.3 s
     dem.recompute_forces();  // forces of this very state (the step's were of mid-step velocities)
@@ -322,7 +322,8 @@ TEST_CASE("the linear spring-dashpot restores the pair's restitution", "[dem][ph
     p.add({0, 0, 1.1 * r}, r, 2230.0, 0, {0, 0, -0.5});
     for (double e : {0.3, 0.9}) {
         dem::DemSolver<dem::LinearSpringDashpot, dem::rolling::None> dem(
-            p, glass_species(e, 0.0), geometry::Column::box(0.02, 0.02, 0.02), settings(1e-6), {.normal_stiffness = 500.0});
+            p, glass_species<dem::LinearSpringDashpot, dem::rolling::None>(e, 0.0), geometry::Column::box(0.02, 0.02, 0.02),
+            settings(1e-6), {.normal = {.stiffness = 500.0}});
         dem.run(3000);
         CHECK(dem.particles().velocity[0].z() / 0.5 == Approx(e).epsilon(0.01));
     }
@@ -396,7 +397,7 @@ TEST_CASE("a sphere with more neighbours than a force batch holds feels every on
         dem::DemSolver<> dem(p, species, geometry::Column::box(0.1, 0.1, 0.1), s);
         REQUIRE(dem.neighbor_list().offsets[1] - dem.neighbor_list().offsets[0] >= count);
         const double rstar = big * small / (big + small);
-        const double hertz = 4.0 / 3.0 * species.pair(0, 0).effective_youngs * std::sqrt(rstar * overlap) * overlap;
+        const double hertz = 4.0 / 3.0 * species.pair(0, 0).contact.normal.effective_youngs * std::sqrt(rstar * overlap) * overlap;
         const auto& q = dem.particles();
         Vec3 sum = Vec3::Zero();
         for (std::size_t i = 0; i < q.size(); ++i) {

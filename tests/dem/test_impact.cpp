@@ -73,7 +73,7 @@ Impact cylinder_impact(double e, double angle) {
 
 TEST_CASE("impact on a cylinder's side wall: restitution e within 1 %, Hertz duration within 2 %", "[dem][physics]") {
     const particles::Material glass;
-    const double estar = particles::mix(glass, glass).effective_youngs;
+    const double estar = dem::HertzMindlin::Coefficients::mix(glass, glass).normal.effective_youngs;
     const double m = rho * sphere_volume(r);
     for (double angle : {0.0, 0.7, 2.5}) {  // radians: the normal along x and at two slants
         INFO("azimuth " << angle);
@@ -99,7 +99,7 @@ TEST_CASE("each species pair collides with its own restitution (pair coefficient
     particles::Material glass;
     glass.restitution = 0.9;
     glass.friction = 0.0;
-    particles::SpeciesTable species(std::vector<particles::Material>{glass, glass}, glass);
+    dem::SpeciesTable<> species(std::vector<particles::Material>{glass, glass}, glass);
     CHECK(species.uniform_pairs());
     species.set_pair(0, 1, 0.3, 0.0, 0.0);  // as a LIGGGHTS peratomtypepair matrix
     REQUIRE_FALSE(species.uniform_pairs());
@@ -120,7 +120,7 @@ TEST_CASE("each species pair collides with its own restitution (pair coefficient
 
 TEST_CASE("elastic impact: Hertz contact duration within 2 % and peak overlap within 1 %", "[dem][physics]") {
     const particles::Material glass;
-    const double estar = particles::mix(glass, glass).effective_youngs;
+    const double estar = dem::HertzMindlin::Coefficients::mix(glass, glass).normal.effective_youngs;
     const double m = rho * sphere_volume(r);
     {   // pair: R* = r/2, m* = m/2, normal approach speed 2 v0
         const Impact i = pair_impact(1.0);

@@ -1,5 +1,6 @@
 #include "io_test_util.hpp"
 #include <catch2/catch.hpp>
+#include <grainflow/dem/species.hpp>
 #include <grainflow/io/packing_csv.hpp>
 #include <chrono>
 #include <cmath>
@@ -57,11 +58,11 @@ TEST_CASE("packing csv: round trip with full precision, with and without species
     CHECK(c.size() == 1);
     CHECK(c.line[0] == 4);
 
-    particles::SpeciesTable table({particles::Material{}, particles::Material{.density = 2500.0}});
+    dem::SpeciesTable<> table({particles::Material{}, particles::Material{.density = 2500.0}});
     auto set = io::make_particles(k, table);
     CHECK(set.size() == 3);
     CHECK(set.mass[1] == Approx(2500.0 * sphere_volume(p.radius[1])));
-    particles::SpeciesTable one({particles::Material{}});
+    dem::SpeciesTable<> one({particles::Material{}});
     CHECK_THROWS_WITH(io::make_particles(k, one), Catch::Contains("species = 1 is out of range"));
 }
 

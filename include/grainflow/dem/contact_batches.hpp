@@ -10,6 +10,7 @@
 #include <grainflow/dem/load_accumulation.hpp>
 #include <grainflow/dem/neighbor_search.hpp>
 #include <grainflow/dem/rolling/rolling.hpp>
+#include <grainflow/dem/species.hpp>
 #include <grainflow/geometry/walls.hpp>
 #include <grainflow/particles/material.hpp>
 #include <grainflow/particles/particle_set.hpp>
@@ -45,10 +46,10 @@ enum class HistoryMode { advance, hold };
 
 /// What one force evaluation reads and writes besides the batches: the particles, their species'
 /// coefficients, the walls, the candidate contacts with their histories, and the loads.
-template <class History>
+template <class History, class Species>
 struct ContactInputs {
     const particles::ParticleSet& particles;
-    const particles::SpeciesTable& species;
+    const Species& species;
     const geometry::Walls& walls;
     NeighborSearch<History>& search;
     ParticleLoad* load;
@@ -61,7 +62,9 @@ template <ContactLaw Law, RollingResistance Rolling>
 class ContactBatches {
 public:
     using History = PairHistory<Rolling>;
-    using Inputs = ContactInputs<History>;
+    using Coefficients = PairCoefficientsOf<Law, Rolling>;
+    using Species = particles::SpeciesTable<Coefficients>;
+    using Inputs = ContactInputs<History, Species>;
     static constexpr bool rolling_has_history =
         !std::is_same_v<typename Rolling::history_type, rolling::NoHistory>;
 
@@ -234,16 +237,16 @@ private:
     /// the rolling torque; the force is in `cs`.
     template <class Batch>
     GRAINFLOW_INLINE RollingScalars contact_law_and_rolling(Batch& b, int c, ContactScalars& cs,
-                                                            const particles::PairCoefficients& coeff, double wx,
+                                                            const Coefficients& coeff, double wx,
                                                             double wy, double wz, double dt) const {
-        law_.compute(cs, coeff, dt);
+        law_.compute(cs, coeff.contact, dt);
         b.sx[c] = cs.sx;
         b.sy[c] = cs.sy;
         b.sz[c] = cs.sz;
         RollingScalars rs{cs.nx, cs.ny, cs.nz, wx, wy, wz, cs.effective_radius,
-                          cs.normal_elastic, cs.normal_total, cs.normal_stiffness, coeff.rolling_friction};
+                          cs.normal_elastic, cs.normal_total, cs.normal_stiffness};
         b.load_rolling(c, rs);
-        rolling_.compute(rs, dt);
+        rolling_.compute(rs, coeff.rolling, dt);
         b.store_rolling(c, rs);
         return rs;
     }
@@ -279,10 +282,10 @@ private:
         const double* rad = p.radius.data();
         const double* mass = p.mass.data();
         const std::uint32_t* sp = p.species.data();
-        const particles::PairCoefficients* pairs = &in.species.pair(0, 0);
+        const Coefficients* pairs = &in.species.pair(0, 0);
         const std::size_t ns = in.species.size();
         const int count = static_cast<int>(b.size);
-        const particles::PairCoefficients uniform = pairs[0];  // a copy: the batch's stores cannot alias it
+        const Coefficients uniform = pairs[0];  // a copy: the batch's stores cannot alias it
 #pragma omp simd
         for (int c = 0; c < count; ++c) {
             const std::uint32_t i = b.i[c], j = b.j[c];
@@ -299,7 +302,7 @@ private:
             const double wix = w[3 * i], wiy = w[3 * i + 1], wiz = w[3 * i + 2];
             const double wjx = w[3 * j], wjy = w[3 * j + 1], wjz = w[3 * j + 2];
             const double ax = cri * wix + crj * wjx, ay = cri * wiy + crj * wjy, az = cri * wiz + crj * wjz;
-            const particles::PairCoefficients& coeff = UniformPairs ? uniform : pairs[sp[i] * ns + sp[j]];
+            const Coefficients& coeff = UniformPairs ? uniform : pairs[sp[i] * ns + sp[j]];
             ContactScalars cs{nx, ny, nz,
                               v[3 * i] - v[3 * j] - (ay * nz - az * ny),
                               v[3 * i + 1] - v[3 * j + 1] - (az * nx - ax * nz),
@@ -408,8 +411,8 @@ private:
         const double* rad = p.radius.data();
         const double* mass = p.mass.data();
         const std::uint32_t* sp = p.species.data();
-        const particles::PairCoefficients* walls = &in.species.wall(0);
-        const particles::PairCoefficients uniform = walls[0];  // a copy: the batch's stores cannot alias it
+        const Coefficients* walls = &in.species.wall(0);
+        const Coefficients uniform = walls[0];  // a copy: the batch's stores cannot alias it
         const int count = static_cast<int>(b.size);
 #pragma omp simd
         for (int c = 0; c < count; ++c) {
@@ -417,7 +420,7 @@ private:
             const double nx = b.nx[c], ny = b.ny[c], nz = b.nz[c], gap = b.gap[c];
             const double ri = rad[i];
             const double wx = w[3 * i], wy = w[3 * i + 1], wz = w[3 * i + 2];
-            const particles::PairCoefficients& coeff = UniformWalls ? uniform : walls[sp[i]];
+            const Coefficients& coeff = UniformWalls ? uniform : walls[sp[i]];
             // v_i - (gap w_i) x n: the velocity of the particle's surface at the contact.
             ContactScalars cs{nx, ny, nz,
                               v[3 * i] - gap * (wy * nz - wz * ny),

@@ -15,6 +15,7 @@
 #include <grainflow/dem/load_accumulation.hpp>
 #include <grainflow/dem/neighbor_search.hpp>
 #include <grainflow/dem/rolling/rolling.hpp>
+#include <grainflow/dem/species.hpp>
 #include <grainflow/dem/time_step.hpp>
 #include <grainflow/geometry/column.hpp>
 #include <grainflow/particles/material.hpp>
@@ -63,9 +64,12 @@ class DemSolver {
 public:
     using Contacts = ContactBatches<Law, Rolling>;
     using History = typename Contacts::History;
+    using Coefficients = typename Contacts::Coefficients;
+    /// The species table this model's coefficients are mixed in (dem::SpeciesTable<Law, Rolling>).
+    using Species = typename Contacts::Species;
     static constexpr bool rolling_has_history = Contacts::rolling_has_history;
 
-    DemSolver(particles::ParticleSet particles, particles::SpeciesTable species, geometry::Column column,
+    DemSolver(particles::ParticleSet particles, Species species, geometry::Column column,
               DemSettings settings = {}, Law law = {}, Rolling rolling = {})
         : p_(std::move(particles)), species_(std::move(species)), column_(column), walls_(column.walls()),
           settings_(settings), contacts_(law, rolling) {
@@ -93,7 +97,7 @@ public:
     // --- state -----------------------------------------------------------------------------
     particles::ParticleSet& particles() { return p_; }
     const particles::ParticleSet& particles() const { return p_; }
-    const particles::SpeciesTable& species() const { return species_; }
+    const Species& species() const { return species_; }
     const geometry::Column& column() const { return column_; }
     const DemSettings& settings() const { return settings_; }
     double time() const { return time_; }
@@ -324,7 +328,7 @@ private:
     }
 
     particles::ParticleSet p_;
-    particles::SpeciesTable species_;
+    Species species_;
     geometry::Column column_;
     geometry::Walls walls_;
     DemSettings settings_;

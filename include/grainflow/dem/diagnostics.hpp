@@ -47,15 +47,15 @@ inline bool pair_geometry(const particles::ParticleSet& p, std::size_t i, std::s
 
 /// Calls f(i, j, result) for every touching pair of the list with its normal force under `law`
 /// (no history is advanced); serial, for analysis.
-template <ContactLaw Law, class History, class F>
-void for_each_contact(const particles::ParticleSet& p, const particles::SpeciesTable& species,
+template <ContactLaw Law, class Species, class History, class F>
+void for_each_contact(const particles::ParticleSet& p, const Species& species,
                       const VerletList<History>& list, const Law& law, F&& f) {
     for (std::size_t i = 0; i < p.size(); ++i) {
         for (std::uint32_t k = list.offsets[i]; k < list.offsets[i + 1]; ++k) {
             const std::uint32_t j = list.partners[k];
             ContactGeometry g;
             if (!pair_geometry(p, i, j, g)) continue;
-            f(i, static_cast<std::size_t>(j), normal_force(law, g, species.pair(p.species[i], p.species[j])));
+            f(i, static_cast<std::size_t>(j), normal_force(law, g, species.pair(p.species[i], p.species[j]).contact));
         }
     }
 }

@@ -152,7 +152,7 @@ template <ContactLaw Law = HertzMindlin, RollingResistance Rolling = rolling::Co
 std::pair<particles::ParticleSet, BedReport> layered_binary_bed(
     const geometry::Column& column, const LayeredBedSpec& spec,
     const std::function<void(double, double)>& progress = {}) {
-    particles::SpeciesTable species({spec.material, spec.material}, spec.material);
+    SpeciesTable<Law, Rolling> species({spec.material, spec.material}, spec.material);
     DemSettings s;
     s.time_step = spec.time_step;
     s.execution.threads = spec.threads;

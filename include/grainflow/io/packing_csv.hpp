@@ -330,7 +330,8 @@ inline Packing read_packing_csv(const std::filesystem::path& path, const geometr
 
 /// Particles of the packing, at rest, with the densities of `species` (species indices must be
 /// smaller than its size).
-inline particles::ParticleSet make_particles(const Packing& k, const particles::SpeciesTable& species) {
+template <class Coefficients>
+particles::ParticleSet make_particles(const Packing& k, const particles::SpeciesTable<Coefficients>& species) {
     particles::ParticleSet p;
     p.reserve(k.size());
     for (std::size_t i = 0; i < k.size(); ++i) {

@@ -2,7 +2,7 @@
 #include <grainflow/core/error.hpp>
 #include <grainflow/core/types.hpp>
 #include <algorithm>
-#include <cmath>
+#include <concepts>
 #include <cstdint>
 #include <vector>
 
@@ -30,58 +30,25 @@ struct Material {
     }
 };
 
-/// Coefficients of one interacting pair (particle-particle or particle-wall), precomputed so the
-/// contact kernel does no mixing. Hertz-Mindlin: 1/E* = (1-nu1^2)/E1 + (1-nu2^2)/E2,
-/// 1/G* = 2(2-nu1)(1+nu1)/E1 + 2(2-nu2)(1+nu2)/E2, beta = ln e / sqrt(ln^2 e + pi^2).
-struct PairCoefficients {
-    double effective_youngs = 0.0;  ///< E*
-    double effective_shear = 0.0;   ///< G*
-    double damping_beta = 0.0;      ///< beta(e), <= 0
-    double restitution = 1.0;
-    double friction = 0.0;
-    double rolling_friction = 0.0;
-    // Derived, so the contact kernel takes no square root it need not:
-    double sqrt_2e = 0.0;  ///< sqrt(2 E*)
-    double sqrt_8g = 0.0;  ///< sqrt(8 G*)
-    double damping = 0.0;  ///< -2 sqrt(5/6) beta, >= 0
-
-    bool operator==(const PairCoefficients&) const = default;
-
-    void update_derived() {
-        sqrt_2e = std::sqrt(2.0 * effective_youngs);
-        sqrt_8g = std::sqrt(8.0 * effective_shear);
-        damping = -2.0 * 0.91287092917527685576 * damping_beta;
-    }
+/// Coefficients of one interacting pair, of whatever shape a contact model gives them: a type
+/// that mixes them from the two materials (`C::mix(a, b)`; a rigid wall is the second material)
+/// and compares equal when two pairs interact alike. A mixing rule must give back a property
+/// when both materials have the same value of it (the mean does): a pair override below relies
+/// on it.
+template <class C>
+concept MixedCoefficients = std::equality_comparable<C> && requires(const Material& a, const Material& b) {
+    { C::mix(a, b) } -> std::same_as<C>;
 };
 
-inline double damping_beta(double restitution) {
-    const double l = std::log(restitution);
-    return l / std::sqrt(l * l + pi * pi);
-}
-
-/// Pair coefficients of two materials; `b == nullptr` means a rigid wall of material `wall`
-/// (walls are given the same elastic properties as the particle by default, as in LIGGGHTS input
-/// decks where the wall is a type of the same material).
-inline PairCoefficients mix(const Material& a, const Material& b) {
-    PairCoefficients c;
-    c.effective_youngs = 1.0 / ((1.0 - a.poisson_ratio * a.poisson_ratio) / a.youngs_modulus +
-                                (1.0 - b.poisson_ratio * b.poisson_ratio) / b.youngs_modulus);
-    c.effective_shear = 1.0 / (2.0 * (2.0 - a.poisson_ratio) * (1.0 + a.poisson_ratio) / a.youngs_modulus +
-                               2.0 * (2.0 - b.poisson_ratio) * (1.0 + b.poisson_ratio) / b.youngs_modulus);
-    // Dissipation coefficients of unlike materials: the mean, as a pair value is all LIGGGHTS has.
-    c.restitution = 0.5 * (a.restitution + b.restitution);
-    c.friction = 0.5 * (a.friction + b.friction);
-    c.rolling_friction = 0.5 * (a.rolling_friction + b.rolling_friction);
-    c.damping_beta = damping_beta(c.restitution);
-    c.update_derived();
-    return c;
-}
-
 /// Species table: one material per species, per-pair coefficients for every pair and for every
-/// species against the walls. Pair values can be overridden (restitution, friction) as a LIGGGHTS
-/// `peratomtypepair` matrix does.
+/// species against the walls, mixed by the contact model's rules (`Coefficients`). Pair values
+/// can be overridden (restitution, friction, rolling friction) as a LIGGGHTS `peratomtypepair`
+/// matrix does.
+template <MixedCoefficients Coefficients>
 class SpeciesTable {
 public:
+    using coefficients_type = Coefficients;
+
     SpeciesTable() = default;
     explicit SpeciesTable(std::vector<Material> species, Material wall = Material{})
         : materials_(std::move(species)), wall_(wall) {
@@ -94,8 +61,8 @@ public:
     std::size_t size() const { return materials_.size(); }
     const Material& material(std::size_t s) const { return materials_[s]; }
     const Material& wall_material() const { return wall_; }
-    const PairCoefficients& pair(std::size_t a, std::size_t b) const { return pairs_[a * size() + b]; }
-    const PairCoefficients& wall(std::size_t a) const { return walls_[a]; }
+    const Coefficients& pair(std::size_t a, std::size_t b) const { return pairs_[a * size() + b]; }
+    const Coefficients& wall(std::size_t a) const { return walls_[a]; }
     /// True when every particle pair has the same coefficients (one material, or species that
     /// differ only in size): the contact kernel then holds them in registers instead of
     /// looking them up for each contact.
@@ -103,16 +70,20 @@ public:
     /// The same for the particle–wall coefficients of every species.
     bool uniform_walls() const { return uniform_walls_; }
 
-    /// Overrides restitution and friction of one pair (both orders).
+    /// Overrides restitution, friction and rolling friction of one pair (both orders): the pair
+    /// gets the coefficients of two materials that have these values and are otherwise
+    /// species a and b, so every part of the model derives what it needs from them.
     void set_pair(std::size_t a, std::size_t b, double restitution, double friction, double rolling_friction) {
         require_in_range("pair coefficient of restitution", restitution, 0.0, 1.0, true);
-        for (auto* c : {&pairs_[a * size() + b], &pairs_[b * size() + a]}) {
-            c->restitution = restitution;
-            c->damping_beta = damping_beta(restitution);
-            c->friction = friction;
-            c->rolling_friction = rolling_friction;
-            c->update_derived();
+        Material ma = materials_[a], mb = materials_[b];
+        for (Material* m : {&ma, &mb}) {
+            m->restitution = restitution;
+            m->friction = friction;
+            m->rolling_friction = rolling_friction;
         }
+        const Coefficients c = Coefficients::mix(ma, mb);
+        pairs_[a * size() + b] = c;
+        pairs_[b * size() + a] = c;
         update_uniform();
     }
 
@@ -122,19 +93,19 @@ private:
         pairs_.assign(n * n, {});
         walls_.assign(n, {});
         for (std::size_t a = 0; a < n; ++a) {
-            for (std::size_t b = 0; b < n; ++b) pairs_[a * n + b] = mix(materials_[a], materials_[b]);
-            walls_[a] = mix(materials_[a], wall_);
+            for (std::size_t b = 0; b < n; ++b) pairs_[a * n + b] = Coefficients::mix(materials_[a], materials_[b]);
+            walls_[a] = Coefficients::mix(materials_[a], wall_);
         }
         update_uniform();
     }
     void update_uniform() {
-        uniform_pairs_ = std::all_of(pairs_.begin(), pairs_.end(), [&](const PairCoefficients& c) { return c == pairs_[0]; });
-        uniform_walls_ = std::all_of(walls_.begin(), walls_.end(), [&](const PairCoefficients& c) { return c == walls_[0]; });
+        uniform_pairs_ = std::all_of(pairs_.begin(), pairs_.end(), [&](const Coefficients& c) { return c == pairs_[0]; });
+        uniform_walls_ = std::all_of(walls_.begin(), walls_.end(), [&](const Coefficients& c) { return c == walls_[0]; });
     }
     std::vector<Material> materials_;
     Material wall_{};
-    std::vector<PairCoefficients> pairs_;
-    std::vector<PairCoefficients> walls_;
+    std::vector<Coefficients> pairs_;
+    std::vector<Coefficients> walls_;
     bool uniform_pairs_ = true;
     bool uniform_walls_ = true;
 };
