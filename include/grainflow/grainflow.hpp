@@ -13,6 +13,7 @@
 #include <grainflow/concepts/rolling_resistance.hpp>
 #include <grainflow/dem/contact/hertz_mindlin.hpp>
 #include <grainflow/dem/contact/linear_spring_dashpot.hpp>
+#include <grainflow/dem/normal/secant_hooke.hpp>
 #include <grainflow/dem/species.hpp>
 #include <grainflow/dem/rolling/rolling.hpp>
 #include <grainflow/dem/time_step.hpp>
