@@ -21,7 +21,7 @@ int main() {
             for (int k = 0; k < 2; ++k)
                 beads.add(Vec3(-0.004 + 0.008 * i, -0.004 + 0.008 * j, 0.02 + 0.008 * k), 1.5e-3, glass.density, 0);
     dem::DemSolver<dem::HertzMindlin, dem::rolling::ConstantTorque> dem(
-        std::move(beads), particles::SpeciesTable({glass}, glass), column, {.time_step = 5e-6});
+        std::move(beads), dem::SpeciesTable<>({glass}, glass), column, {.time_step = 5e-6});
     Model model(std::move(dem), fluid::make_vans_piso(fluid::Grid(column, {6, 6, 12}), water), water,
                 {.superficial_velocity = 0.0, .coupling_interval = 40});
     coupling::HealthObserver health;
