@@ -166,6 +166,7 @@ struct RunAnalysers {
     template <class Model>
     void sample(double t, Model& model) {
         const auto& p = model.particles();
+        const analysis::FluidForces forces{model.dem().external_forces(), model.drag_forces()};
         for_each_analyser([&](const std::string&, const std::string&, auto& a) {
             using A = std::remove_cvref_t<decltype(a)>;
             if constexpr (std::is_same_v<A, analysis::CoordinationNumber>) {
@@ -179,7 +180,9 @@ struct RunAnalysers {
                 const auto& dem = model.dem();
                 double side = 0.0;  // walls: floor, lid, then the sides
                 for (std::size_t w = 2; w < dem.column().walls().size(); ++w) side += dem.wall_force_z(w);
-                a.sample(t, p, dem.wall_force_z(0), dem.wall_force_z(1), side);
+                a.sample(t, p, forces, dem.wall_force_z(0), dem.wall_force_z(1), side);
+            } else if constexpr (analysis::FluidForceAnalyser<A>) {
+                a.sample(t, p, forces);
             } else {
                 a.sample(t, p);
             }

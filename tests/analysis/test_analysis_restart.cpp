@@ -106,11 +106,18 @@ void round_trip(const std::string& name, Make make, Feed feed, int n, Compare co
 /// The bed of sample k: `count` particles at random places in the box [-0.02, 0.02]^2 x
 /// [0, 0.08] m, with random velocities, forces and contact counts, species cycling through
 /// 0 .. species-1 (radius 1.5 mm + 0.5 mm per species). Particle 7 is lost at odd samples, and
-/// the arrays are shuffled (the solver re-sorts them).
-particles::ParticleSet bed(int k, std::uint32_t species, bool drag = true, int count = 240) {
+/// the arrays are shuffled (the solver re-sorts them). With the fluid's forces on the particles
+/// (the DEM's and the coupling's arrays in a run), shuffled alike.
+struct Bed {
+    particles::ParticleSet p;
+    std::vector<Vec3> fluid_force, drag_force;
+    analysis::FluidForces forces() const { return {fluid_force, drag_force}; }
+};
+Bed bed_with_forces(int k, std::uint32_t species, bool drag = true, int count = 240) {
     Random rng(1000 + static_cast<std::uint64_t>(k));
     const Vec3 g(0.0, 0.0, -9.81);
-    particles::ParticleSet p;
+    Bed b;
+    particles::ParticleSet& p = b.p;
     std::vector<std::uint64_t> ids;
     for (int i = 0; i < count; ++i) {
         if (i == 7 && k % 2) continue;
@@ -118,9 +125,9 @@ particles::ParticleSet bed(int k, std::uint32_t species, bool drag = true, int c
         const Vec3 x(rng.uniform(-0.02, 0.02), rng.uniform(-0.02, 0.02), rng.uniform(0.0, 0.08));
         const Vec3 v(rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(-0.2, 0.3));
         const auto j = p.add(x, 1.5e-3 + 0.5e-3 * s, 2500.0, s, v);
-        p.drag_force[j] = drag ? Vec3(0.0, 0.0, 1e-4 * (1.0 + s) * rng.uniform(0.5, 1.5)) : Vec3::Zero();
-        p.fluid_force[j] = p.drag_force[j] + Vec3(0.0, 0.0, 1e-5);
-        p.force[j] = p.mass[j] * g + p.fluid_force[j] + Vec3(1e-4 * rng.uniform(), 0.0, 2e-4 * rng.uniform());
+        b.drag_force.push_back(drag ? Vec3(0.0, 0.0, 1e-4 * (1.0 + s) * rng.uniform(0.5, 1.5)) : Vec3::Zero());
+        b.fluid_force.push_back(b.drag_force[j] + Vec3(0.0, 0.0, 1e-5));
+        p.force[j] = p.mass[j] * g + b.fluid_force[j] + Vec3(1e-4 * rng.uniform(), 0.0, 2e-4 * rng.uniform());
         p.coordination_number[j] = static_cast<std::uint32_t>(rng.next() % (4 + 2 * s));
         ids.push_back(static_cast<std::uint64_t>(i));
     }
@@ -129,7 +136,12 @@ particles::ParticleSet bed(int k, std::uint32_t species, bool drag = true, int c
     std::iota(order.begin(), order.end(), 0u);
     for (std::size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.next() % i]);
     p.permute(order);
-    return p;
+    particles::permute_rows(b.fluid_force, order);
+    particles::permute_rows(b.drag_force, order);
+    return b;
+}
+particles::ParticleSet bed(int k, std::uint32_t species, bool drag = true, int count = 240) {
+    return bed_with_forces(k, species, drag, count).p;
 }
 
 /// A stand-in fluid solver with prescribed fields (as in tests/analysis_fluid): the void fraction
@@ -239,7 +251,10 @@ void compare_pdfs(const Pdf& a, const Pdf& b) {
 
 TEST_CASE("analysis restart: contact-force PDF with its range from the first sample, a species added later") {
     // Two species before the checkpoint, three after: the histograms grow after the restart.
-    auto feed = [](analysis::ContactForcePdf& a, int k) { a.sample(0.05 * k, bed(k, k < 4 ? 2 : 3)); };
+    auto feed = [](analysis::ContactForcePdf& a, int k) {
+        const Bed b = bed_with_forces(k, k < 4 ? 2 : 3);
+        a.sample(0.05 * k, b.p, b.forces());
+    };
     round_trip(
         "contact_force_pdf",
         [] { return analysis::ContactForcePdf({.bins = 20, .range_margin = 1.2, .t_start = 0.05}); }, feed, 4,
@@ -248,7 +263,10 @@ TEST_CASE("analysis restart: contact-force PDF with its range from the first sam
 
 TEST_CASE("analysis restart: drag-force PDF checkpointed before any non-zero drag set its range") {
     // No drag in the first half: only zeros are held at the checkpoint, and no range.
-    auto feed = [](analysis::DragForcePdf& a, int k) { a.sample(0.05 * k, bed(k, 2, k >= 3)); };
+    auto feed = [](analysis::DragForcePdf& a, int k) {
+        const Bed b = bed_with_forces(k, 2, k >= 3);
+        a.sample(0.05 * k, b.p, b.forces());
+    };
     round_trip(
         "drag_force_pdf", [] { return analysis::DragForcePdf({.bins = 16}); }, feed, 3,
         compare_pdfs<analysis::DragForcePdf>);
@@ -427,7 +445,8 @@ TEST_CASE("analysis restart: a checkpoint of other options is refused, naming th
     }
     {
         analysis::ContactForcePdf a({.bins = 10, .f_max = 1e-3});
-        a.sample(0.5, bed(0, 2));
+        const Bed b0 = bed_with_forces(0, 2);
+        a.sample(0.5, b0.p, b0.forces());
         save(a, dir / "contact.h5");
         analysis::ContactForcePdf b({.bins = 10, .f_max = 2e-3});
         CHECK_THROWS_WITH(load(b, dir / "contact.h5"),

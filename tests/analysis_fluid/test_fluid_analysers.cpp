@@ -15,8 +15,11 @@ using namespace grainflow;
 static_assert(analysis::Analyser<analysis::PressureDrop>);
 static_assert(analysis::Analyser<analysis::FluidVelocityFluctuation>);
 static_assert(analysis::Analyser<analysis::MidPlane>);
-static_assert(analysis::ParticleAnalyser<analysis::ContactForcePdf>);
-static_assert(analysis::ParticleAnalyser<analysis::DragForcePdf>);
+static_assert(analysis::FluidForceAnalyser<analysis::ContactForcePdf>);
+static_assert(analysis::FluidForceAnalyser<analysis::DragForcePdf>);
+// The fluid's forces are not in the particle set: the PDFs must be given them.
+static_assert(!analysis::ParticleAnalyser<analysis::ContactForcePdf>);
+static_assert(!analysis::ParticleAnalyser<analysis::DragForcePdf>);
 
 namespace {
 
@@ -198,19 +201,21 @@ TEST_CASE("drag-force and contact-force PDFs per species are normalised to 1") {
     particles::ParticleSet p;
     Random rng(11);
     const Vec3 g(0.0, 0.0, -9.81);
+    std::vector<Vec3> drag_force, fluid_force;
     for (int i = 0; i < 2000; ++i) {
         const std::uint32_t s = i % 2;
         const auto k = p.add(Vec3(rng.uniform(), rng.uniform(), rng.uniform()), s ? 2e-3 : 1.5e-3, 2500.0, s);
-        p.drag_force[k] = Vec3(0.0, 0.0, (s ? 3e-4 : 1e-4) * (0.5 + rng.uniform()));
-        p.fluid_force[k] = p.drag_force[k] + Vec3(0.0, 0.0, 1e-5);
+        drag_force.push_back(Vec3(0.0, 0.0, (s ? 3e-4 : 1e-4) * (0.5 + rng.uniform())));
+        fluid_force.push_back(drag_force[k] + Vec3(0.0, 0.0, 1e-5));
         const Vec3 contact(1e-4 * rng.uniform(), 0.0, 2e-4 * rng.uniform());
-        p.force[k] = p.mass[k] * g + p.fluid_force[k] + contact;
+        p.force[k] = p.mass[k] * g + fluid_force[k] + contact;
     }
+    const analysis::FluidForces forces{fluid_force, drag_force};
     analysis::DragForcePdf drag({.bins = 40, .t_start = 0.1});
     analysis::ContactForcePdf contact({.bins = 30, .f_max = 1e-3});
     for (int t = 0; t < 5; ++t) {
-        drag.sample(0.05 * t, p);
-        contact.sample(0.05 * t, p);
+        drag.sample(0.05 * t, p, forces);
+        contact.sample(0.05 * t, p, forces);
     }
     CHECK(drag.samples() == 3);  // t = 0.1, 0.15, 0.2
     CHECK(contact.samples() == 5);
@@ -237,10 +242,9 @@ TEST_CASE("drag-force and contact-force PDFs per species are normalised to 1") {
 
     // A first sample of zeros (fluid at rest) does not fix a range; its zeros are kept.
     analysis::DragForcePdf late;
-    particles::ParticleSet q = p;
-    for (auto& f : q.drag_force) f = Vec3::Zero();
-    late.sample(0.0, q);
-    late.sample(0.1, p);
+    const std::vector<Vec3> no_drag(p.size(), Vec3::Zero());
+    late.sample(0.0, p, {fluid_force, no_drag});
+    late.sample(0.1, p, forces);
     CHECK(late.histogram().total() == 4000);
     CHECK(late.histogram().count(0) >= 2000);
     double integral = 0.0;
@@ -253,4 +257,8 @@ TEST_CASE("drag-force and contact-force PDFs per species are normalised to 1") {
     CHECK(text.rfind("species,force_lo_n,force_hi_n,force_centre_n,count,pdf_per_n,overflow\n", 0) == 0);
     CHECK(std::count(text.begin(), text.end(), '\n') == 1 + 3 * 40);
     CHECK_THROWS_WITH(analysis::DragForcePdf({.bins = 0}), Catch::Contains("at least 1 bin"));
+    // Forces of another particle count (or none: a DEM without a coupling has no drag) are refused.
+    CHECK_THROWS_WITH(drag.sample(0.2, p, {fluid_force, {}}), Catch::Contains("0 drag forces for 2000 particles"));
+    CHECK_THROWS_WITH(contact.sample(0.2, p, {std::span<const Vec3>(fluid_force).first(5), drag_force}),
+                      Catch::Contains("5 fluid forces for 2000 particles"));
 }

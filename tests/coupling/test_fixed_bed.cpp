@@ -124,8 +124,9 @@ FixedBedResult fixed_bed(double us) {
     r.dp_extrapolated = p0 + 0.5 * (p0 - p1);
     r.dp_first_centre = p0;
     const double g = standard_gravity;
+    const auto fluid_force = model.dem().external_forces();
     for (std::size_t i = 0; i < pp.size(); ++i)
-        r.drag_plus_gradp += pp.fluid_force[i].z() - water.density * sphere_volume(pp.radius[i]) * g;
+        r.drag_plus_gradp += fluid_force[i].z() - water.density * sphere_volume(pp.radius[i]) * g;
     r.drag = x.drag_on_particles.z();
     r.drag_on_fluid = -x.drag_on_fluid.z();
     return r;

@@ -54,9 +54,10 @@ void check_fluidized(const char* name) {
         // Walls: the net contact force on all particles (pair forces cancel) is what the walls
         // (the bottom, and friction at the sides) carry of the bed.
         double wall = 0.0, fluid_z = 0.0;
+        const auto fluid_force = model.dem().external_forces();
         for (std::size_t i = 0; i < pp.size(); ++i) {
-            wall += pp.force[i].z() - pp.fluid_force[i].z() + pp.mass[i] * standard_gravity;
-            fluid_z += pp.fluid_force[i].z() - water.density * sphere_volume(pp.radius[i]) * standard_gravity;
+            wall += pp.force[i].z() - fluid_force[i].z() + pp.mass[i] * standard_gravity;
+            fluid_z += fluid_force[i].z() - water.density * sphere_volume(pp.radius[i]) * standard_gravity;
         }
         wall_sum += wall / col.cross_section_area();
         dpart_sum += model.exchange().drag_on_particles.z() / col.cross_section_area();

@@ -64,7 +64,7 @@ TEST_CASE("health: a NaN in a particle's fluid force names the particle") {
     coupling::RunHealth health;
     auto& p = m.dem().particles();
     const std::size_t i = index_of(p, 17);
-    p.fluid_force[i].x() = std::numeric_limits<double>::quiet_NaN();
+    m.dem().set_external_force(i, Vec3(std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0));
     CHECK_THROWS_WITH(health.check(m), Catch::Contains("particle 17") && Catch::Contains("fluid force"));
 }
 

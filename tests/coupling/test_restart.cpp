@@ -8,6 +8,7 @@
 #include <fstream>
 #include <cstring>
 #include <filesystem>
+#include <span>
 
 using namespace grainflow;
 using cpl_test::Model;
@@ -45,6 +46,9 @@ template <class T, class A>
 bool bitwise_equal(const std::vector<T, A>& a, const std::vector<T, A>& b) {
     return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
 }
+bool bitwise_equal(std::span<const Vec3> a, std::span<const Vec3> b) {
+    return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)) == 0);
+}
 
 void require_same_state(RestartModel& a, RestartModel& b) {
     REQUIRE(a.time() == b.time());
@@ -61,6 +65,9 @@ void require_same_state(RestartModel& a, RestartModel& b) {
         INFO("particle field " << name);
         CHECK(same);
     });
+    // The fluid's forces, held outside the particle set: the DEM's and the coupling's.
+    CHECK(bitwise_equal(a.dem().external_forces(), b.dem().external_forces()));
+    CHECK(bitwise_equal(a.drag_forces(), b.drag_forces()));
     const auto& fa = a.fluid().fields();
     const auto& fb = b.fluid().fields();
     CHECK(bitwise_equal(fa.pressure, fb.pressure));

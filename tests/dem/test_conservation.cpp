@@ -253,11 +253,13 @@ TEST_CASE("force balance of a bed at rest: floor and side walls carry the weight
     auto [bed, report] = dem::layered_binary_bed(column, small_bed_spec(0.03, 0.0));
     dem::DemSolver<> dem(bed, glass_species(0.6), column, settings(2e-5, Vec3(0.0, 0.0, -9.81)));
     analysis::VerticalForceBalance balance({.area = column.cross_section_area(), .fluid_density = 0.0, .gravity_z = -9.81});
+    const std::vector<Vec3> no_drag(bed.size(), Vec3::Zero());  // no fluid: the DEM alone
     for (int k = 0; k < 20; ++k) {
         dem.run(50);
         double side = 0.0;
         for (std::size_t w = 2; w < column.walls().size(); ++w) side += dem.wall_force_z(w);
-        balance.sample(dem.time(), dem.particles(), dem.wall_force_z(0), dem.wall_force_z(1), side);
+        balance.sample(dem.time(), dem.particles(), {dem.external_forces(), no_drag}, dem.wall_force_z(0),
+                       dem.wall_force_z(1), side);
     }
     const auto m = balance.means();
     const double weight = bed.total_mass() * 9.81 / column.cross_section_area();
@@ -424,9 +426,9 @@ TEST_CASE("a force set on the particles between runs drives the next run's first
         dem::DemSolver<> dem(p, glass_species(0.6), geometry::Column::box(0.1, 0.1, 0.1), s);
         auto& q = dem.particles();
         const Vec3 set_force(2e-3, -1e-3, 4e-3), set_torque(1e-9, 2e-9, -3e-9), held(-1e-3, 0.5e-3, 1e-3);
+        dem.set_external_force(1, held);  // adds held to the force, which is then set as a whole
         q.force[1] = set_force;
         q.torque[1] = set_torque;
-        q.fluid_force[1] = held;
         const Vec3 v0 = q.velocity[1], w0 = q.angular_velocity[1];
         dem.run(1);
         const double dt = s.time_step;

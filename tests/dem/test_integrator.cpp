@@ -216,7 +216,7 @@ TEST_CASE("a changed external force enters the current force at once and is held
         dem.set_external_force(1, f2);
         CHECK((q.force[1] - f2).norm() < 1e-18);
         CHECK(dem.external_force(1) == f2);
-        CHECK(q.fluid_force[1] == f2);  // where the analysers read it
+        CHECK(dem.external_forces()[1] == f2);  // where the analysers read it
         dem.run(1);
         const Vec3 dv_expected = s.time_step * q.inverse_mass[1] * f2;
         CHECK((q.velocity[1] - v0 - dv_expected).norm() < 1e-12 * dv_expected.norm());

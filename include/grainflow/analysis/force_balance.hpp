@@ -2,10 +2,12 @@
 // Where the bed's weight goes: the vertical forces on all particles, per unit cross-section,
 // time-averaged over a window.
 #include <grainflow/analysis/csv.hpp>
+#include <grainflow/concepts/analyser.hpp>
 #include <grainflow/core/error.hpp>
 #include <grainflow/particles/particle_set.hpp>
 #include <cmath>
 #include <limits>
+#include <span>
 #include <string_view>
 #include <vector>
 
@@ -69,9 +71,12 @@ public:
                                     p.t_end);
     }
 
-    /// Records the balance of the current state: the particles (with their held fluid forces) and
-    /// the walls' vertical forces on them at the same step.
-    void sample(double time, const particles::ParticleSet& p, double floor_z, double lid_z, double side_z) {
+    /// Records the balance of the current state: the particles, the fluid's forces on them (the
+    /// held fluid force and its drag part; FluidForces) and the walls' vertical forces on them at
+    /// the same step.
+    void sample(double time, const particles::ParticleSet& p, const FluidForces& forces, double floor_z, double lid_z,
+                double side_z) {
+        const std::span<const Vec3> fluid = forces.fluid_of(p.size(), name), drag = forces.drag_of(p.size(), name);
         Sample s;
         s.time = time;
         const double g = std::abs(p_.gravity_z);
@@ -79,8 +84,8 @@ public:
         for (std::size_t i = 0; i < p.size(); ++i) {
             s.weight += g * p.mass[i];
             volume += sphere_volume(p.radius[i]);
-            s.fluid += p.fluid_force[i].z();
-            s.drag += p.drag_force[i].z();
+            s.fluid += fluid[i].z();
+            s.drag += drag[i].z();
             s.momentum += p.mass[i] * p.velocity[i].z();
         }
         s.buoyancy = p_.fluid_density * g * volume;

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -18,17 +19,22 @@ namespace detail {
 
 /// The total contact force on particle i, sum_j F_ij (normal and tangential, particle-particle and
 /// particle-wall): what is left of the DEM's force after gravity and the held fluid force,
-///     F_c,i = force_i - m_i g - fluid_force_i.
+///     F_c,i = force_i - m_i g - fluid_i  (FluidForces::fluid).
 struct ContactForceSource {
     static constexpr std::string_view name = "contact_force_pdf";
-    static double value(const particles::ParticleSet& p, std::size_t i, const Vec3& g) {
-        return (p.force[i] - p.mass[i] * g - p.fluid_force[i]).norm();
+    /// The one force per particle it reads besides the particle set's.
+    static std::span<const Vec3> forces(const FluidForces& f, std::size_t n) { return f.fluid_of(n, name); }
+    static double value(const particles::ParticleSet& p, std::span<const Vec3> fluid, std::size_t i, const Vec3& g) {
+        return (p.force[i] - p.mass[i] * g - fluid[i]).norm();
     }
 };
-/// The drag force on particle i, |beta_i (u(x_i) - v_i)| (`particles.drag_force`).
+/// The drag force on particle i, |beta_i (u(x_i) - v_i)| (FluidForces::drag, the coupling's).
 struct DragForceSource {
     static constexpr std::string_view name = "drag_force_pdf";
-    static double value(const particles::ParticleSet& p, std::size_t i, const Vec3&) { return p.drag_force[i].norm(); }
+    static std::span<const Vec3> forces(const FluidForces& f, std::size_t n) { return f.drag_of(n, name); }
+    static double value(const particles::ParticleSet&, std::span<const Vec3> drag, std::size_t i, const Vec3&) {
+        return drag[i].norm();
+    }
 };
 
 }  // namespace detail
@@ -67,13 +73,16 @@ public:
         if (p.f_max > 0.0) f_max_ = p.f_max;
     }
 
-    void sample(double time, const particles::ParticleSet& p) {
+    /// Adds the particles' forces at `time` (within the window); `forces` are the fluid's forces on
+    /// them, which the particle set does not hold.
+    void sample(double time, const particles::ParticleSet& p, const FluidForces& forces) {
         if (time < p_.t_start - 1e-12 || time > p_.t_end + 1e-12) return;
+        const std::span<const Vec3> f = Source::forces(forces, p.size());
         std::uint32_t species = 0;
         for (auto s : p.species) species = std::max(species, s + 1);
         if (!(f_max_ > 0.0)) {
             double m = 0.0;
-            for (std::size_t i = 0; i < p.size(); ++i) m = std::max(m, Source::value(p, i, p_.gravity));
+            for (std::size_t i = 0; i < p.size(); ++i) m = std::max(m, Source::value(p, f, i, p_.gravity));
             if (!(m > 0.0) || !std::isfinite(m)) {  // nothing to set a range from yet: keep the zeros
                 zeros_.resize(std::max<std::size_t>(zeros_.size(), species), 0);
                 for (auto s : p.species) ++zeros_[s];
@@ -84,7 +93,7 @@ public:
         }
         if (hist_.size() < species + 1u) grow(species);
         for (std::size_t i = 0; i < p.size(); ++i) {
-            const double v = Source::value(p, i, p_.gravity);
+            const double v = Source::value(p, f, i, p_.gravity);
             hist_[p.species[i]].add(v);
             hist_.back().add(v);
         }
@@ -192,7 +201,7 @@ using ContactForcePdf = ForcePdf<detail::ContactForceSource>;
 /// PDF of |F_d,i|, the drag force on each particle.
 using DragForcePdf = ForcePdf<detail::DragForceSource>;
 
-static_assert(ParticleAnalyser<ContactForcePdf>);
-static_assert(ParticleAnalyser<DragForcePdf>);
+static_assert(FluidForceAnalyser<ContactForcePdf>);
+static_assert(FluidForceAnalyser<DragForcePdf>);
 
 }  // namespace grainflow::analysis

@@ -15,6 +15,8 @@
 #include <grainflow/fluid/vans_piso.hpp>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -148,6 +150,8 @@ public:
         fluid_.set_void_fraction_baseline(mapping_.void_fraction());
         beta_.assign(p.size(), 0.0);
         af_at_particle_.assign(p.size(), 1.0);
+        drag_force_.assign(p.size(), Vec3::Zero());
+        drag_order_ = dem_.reorder_count();
     }
 
     Dem& dem() { return dem_; }
@@ -176,13 +180,27 @@ public:
     /// For a MixtureDragClosure: the Sauter mean diameter each particle's closure read at the last
     /// coupling (m, particle order of that time); empty for monodisperse closures.
     const std::vector<double>& sauter_diameter_at_particles() const { return d32_at_particle_; }
+    /// The drag force beta_i (u(x_i) - v_i) on each particle at the last coupling (N; zero before
+    /// the first), the drag part of the external force the DEM holds (dem().external_forces()),
+    /// in the particles' current order: it follows the DEM's re-sorts within step(). After a
+    /// re-sort outside step() (dem().refresh(true) may re-sort) it is out of order until the next
+    /// step, and asking for it throws.
+    std::span<const Vec3> drag_forces() const {
+        if (drag_order_ != dem_.reorder_count())
+            throw error("the DEM re-sorted its particles since the last coupling step (outside step(), as "
+                        "dem().refresh(true) may): the drag forces are in the order of that step until the next one");
+        return drag_force_;
+    }
 
     /// Restart state (core/state.hpp): the DEM under dem/, the fluid under fluid/, the coupling's
-    /// counters, Us and the last exchange. The mapping and the per-particle samples are recomputed
-    /// at the start of every step, so they are not state.
+    /// counters, Us, the last exchange and the last drag forces (in the DEM's particle order, as
+    /// "dem/particles/drag_force" beside the DEM's particle arrays, the name checkpoints have
+    /// always given them). The mapping and the per-particle samples are recomputed at the start
+    /// of every step, so they are not state.
     template <class V>
     void visit_state(V&& v) {
         state::visit_nested(v, "dem", dem_);
+        v("dem/particles/drag_force", drag_force_);
         state::visit_nested(v, "fluid", fluid_);
         v("coupling/steps", coupling_steps_);
         v("coupling/fluid_steps", fluid_substeps_);
@@ -194,8 +212,10 @@ public:
         dem_.after_restore();
         fluid_.after_restore();
         set_superficial_velocity(settings_.superficial_velocity);
-        if (beta_.size() != dem_.particles().size())
-            throw error("the restored drag coefficients do not match the particles: the checkpoint is damaged");
+        if (beta_.size() != dem_.particles().size() || drag_force_.size() != dem_.particles().size())
+            throw error("the restored drag coefficients or drag forces do not match the particles: the checkpoint is "
+                        "damaged");
+        drag_order_ = dem_.reorder_count();
     }
 
     /// Changes Us (a sweep may step it up in one run); the fluid's inlet takes it at the next step.
@@ -220,7 +240,13 @@ public:
         auto t2 = clock::now();
         apply_fluid_forces();
         auto t3 = clock::now();
-        dem_.run(static_cast<std::uint64_t>(settings_.coupling_interval));
+        // The drag forces are the coupling's, not the particle set's: they follow the DEM's
+        // re-sorts through the run's follower, called with each re-sort's order, rather than
+        // being registered with the DEM (which would hold a pointer into this object, and the
+        // model is moved) or matched by id afterwards (a map and a pass per step).
+        dem_.run(static_cast<std::uint64_t>(settings_.coupling_interval),
+                 [this](std::span<const std::uint32_t> old_of_new) { particles::permute_rows(drag_force_, old_of_new); });
+        drag_order_ = dem_.reorder_count();
         auto t4 = clock::now();
         timings_.mapping += std::chrono::duration<double>(t1 - t0).count();
         timings_.fluid += std::chrono::duration<double>(t2 - t1).count();
@@ -394,8 +420,9 @@ private:
 
     /// Step 4: forces on the particles from the new fluid fields, held for the next Nc DEM steps.
     void apply_fluid_forces() {
-        auto& p = dem_.particles();
+        const auto& p = dem_.particles();
         const std::size_t n = p.size();
+        drag_force_.resize(n);
         const Vec3 g = dem_.settings().gravity;
         const double rho_f = medium_.density;
         sample_fluid_velocity();
@@ -407,7 +434,7 @@ private:
                 const auto i = static_cast<std::size_t>(ii);
                 const double volume = sphere_volume(p.radius[i]);
                 const Vec3 drag = beta_[i] * (fluid_at_particle_[i] - p.velocity[i]);
-                p.drag_force[i] = drag;
+                drag_force_[i] = drag;
                 const Vec3 total = drag - volume * gradp_at_particle_[i] - rho_f * volume * g;
                 // Held by the DEM over the next Nc steps; its change goes into the DEM's current
                 // force at once, so the next half-kick of velocity Verlet already sees it.
@@ -452,6 +479,8 @@ private:
     std::vector<double> beta_, af_at_particle_, rate_;
     std::vector<double> d32_at_particle_;  // only for a MixtureDragClosure
     std::vector<Vec3> cell_velocity_, cell_gradp_, fluid_at_particle_, gradp_at_particle_;
+    std::vector<Vec3> drag_force_;    // beta_i (u(x_i) - v_i) of the last coupling, in the DEM's particle order
+    std::uint64_t drag_order_ = 0;    // the DEM's reorder_count() that drag_force_ is in the order of
     std::uint64_t coupling_steps_ = 0, fluid_substeps_ = 0;
     CouplingTimings timings_;
     ExchangeBalance balance_;

@@ -151,8 +151,9 @@ private:
     template <class Dem>
     void check_particles(const particles::ParticleSet& p, const Dem& dem) const {
         const std::size_t n = p.size();
+        const std::span<const Vec3> fluid_force = dem.external_forces();  // held by the DEM, the particles' order
         bool bad = !(all_finite(p.position) && all_finite(p.velocity) && all_finite(p.angular_velocity) &&
-                     all_finite(p.fluid_force) && all_finite(p.force));
+                     all_finite(fluid_force) && all_finite(p.force));
         if (!bad) {
             int outside = 0;
 #pragma omp parallel for schedule(static) reduction(| : outside) num_threads(dem.threads())
@@ -165,7 +166,7 @@ private:
             const char* field = !x.allFinite()                      ? "position"
                                 : !p.velocity[i].allFinite()        ? "velocity"
                                 : !p.angular_velocity[i].allFinite() ? "angular velocity"
-                                : !p.fluid_force[i].allFinite()     ? "fluid force"
+                                : !fluid_force[i].allFinite()       ? "fluid force"
                                 : !p.force[i].allFinite()           ? "force"
                                                                     : nullptr;
             if (field)
@@ -215,7 +216,7 @@ private:
         return acc == 0.0;
     }
     static bool all_finite(const std::vector<double>& v) { return all_finite(std::span<const double>(v)); }
-    static bool all_finite(const std::vector<Vec3>& v) {
+    static bool all_finite(std::span<const Vec3> v) {
         static_assert(sizeof(Vec3) == 3 * sizeof(double));
         return v.empty() || all_finite(std::span<const double>(v.data()->data(), 3 * v.size()));
     }

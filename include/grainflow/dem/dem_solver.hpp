@@ -21,6 +21,8 @@
 #include <grainflow/particles/particle_set.hpp>
 #include <chrono>
 #include <cmath>
+#include <concepts>
+#include <cstdint>
 #include <span>
 #include <string>
 #include <vector>
@@ -54,10 +56,25 @@ struct DemTimings {
 /// The tests' access to the solver's internals (defined in tests/dem/dem_test_util.hpp).
 struct DemTestAccess;
 
+/// What a caller's per-particle arrays do when the DEM re-sorts its particles: f(old_of_new) puts
+/// them in the new order (new index k holds old index old_of_new[k], particles::permute_rows).
+template <class F>
+concept ReorderFollower = std::invocable<F&, std::span<const std::uint32_t>>;
+
+/// The follower of a caller that keeps no per-particle arrays.
+struct NoFollower {
+    void operator()(std::span<const std::uint32_t>) const {}
+};
+
 /// Soft-sphere DEM of spheres in a column: velocity Verlet for translation and rotation, contact
 /// law and rolling resistance chosen at compile time, Verlet lists with a skin whose contact
 /// history survives rebuilds and spatial re-sorting. A force on the particles from outside the
-/// DEM (the fluid's) is held per particle (set_external_force) and added at every step.
+/// DEM (the fluid's) is held per particle by the solver (set_external_force, external_forces())
+/// and added at every step.
+///
+/// Per-particle arrays of another owner (the coupling's drag) follow the re-sorts through the
+/// follower given to run() and refresh(), which the DEM calls with each re-sort's order; the
+/// count of re-sorts (reorder_count()) lets an owner see that one happened without it.
 template <ContactLaw Law = HertzMindlin, RollingResistance Rolling = rolling::ConstantTorque>
 class DemSolver {
 public:
@@ -85,6 +102,7 @@ public:
         threads_ = 1;
 #endif
         search_ = NeighborSearch<History>(settings_.skin, settings_.sort_every, p_.size(), walls_.size());
+        external_force_.assign(p_.size(), Vec3::Zero());
         derive_from_particles();
         rebuild();
         compute_forces();
@@ -114,21 +132,31 @@ public:
     /// steps until it is set again: every step's force starts from m g plus this one. Its change
     /// is added to the current force (particles().force) at once, so that the next run's first
     /// half-kick sees it, as if it had been held at the last force evaluation. Safe to call for
-    /// distinct particles from several threads. It is kept in particles().fluid_force.
+    /// distinct particles from several threads. The only way to change it: the force and the
+    /// held force cannot disagree.
     void set_external_force(std::size_t i, const Vec3& f) {
-        p_.force[i] += f - p_.fluid_force[i];
-        p_.fluid_force[i] = f;
+        p_.force[i] += f - external_force_[i];
+        external_force_[i] = f;
     }
-    const Vec3& external_force(std::size_t i) const { return p_.fluid_force[i]; }
+    const Vec3& external_force(std::size_t i) const { return external_force_[i]; }
+    /// The held external forces of all particles, in the particle set's order (zero until set).
+    std::span<const Vec3> external_forces() const { return external_force_; }
 
-    /// Restart state (core/state.hpp): the particles in their current (spatially sorted) order,
-    /// the clock, and the neighbour search's state (the Verlet list with its contact histories,
-    /// the wall histories, the positions of the last list build, the build count). Restored, the
-    /// solver continues bit for bit: the next rebuild happens at the same step and re-sorts the
-    /// same way.
+    /// The spatial re-sorts of the particle arrays since this solver was built (a count, not
+    /// restart state): an owner of per-particle arrays outside the DEM compares it with the count
+    /// it saw last to know whether the particles were re-sorted without its follower.
+    std::uint64_t reorder_count() const { return reorders_; }
+
+    /// Restart state (core/state.hpp): the particles in their current (spatially sorted) order
+    /// with their held external forces (as "particles/fluid_force", the name checkpoints have
+    /// always given them), the clock, and the neighbour search's state (the Verlet list with its
+    /// contact histories, the wall histories, the positions of the last list build, the build
+    /// count). Restored, the solver continues bit for bit: the next rebuild happens at the same
+    /// step and re-sorts the same way.
     template <class V>
     void visit_state(V&& v) {
         p_.for_each_field([&](const char* name, auto& field) { v(std::string("particles/") + name, field); });
+        v("particles/fluid_force", external_force_);
         v("time", time_);
         v("steps", steps_);
         search_.visit_state(v);
@@ -139,6 +167,7 @@ public:
         const std::size_t n = p_.size();
         bool ok = n > 0 && search_.fits(n, walls_.size());
         p_.for_each_field([&](const char*, const auto& field) { ok = ok && field.size() == n; });
+        ok = ok && external_force_.size() == n;
         for (std::size_t i = 0; ok && i < n; ++i) ok = p_.species[i] < species_.size();
         if (!ok)
             throw error("the restored DEM state is inconsistent (particle arrays, neighbour list and histories do "
@@ -148,21 +177,25 @@ public:
     }
 
     /// Advances one velocity-Verlet step.
-    void step() { run(1); }
+    template <ReorderFollower Follow = NoFollower>
+    void step(Follow follow = {}) {
+        run(1, follow);
+    }
 
     /// Advances `steps` velocity-Verlet steps. Inside the run the closing half-kick of a step
     /// and the opening half-kick of the next use the same force and are one kick of dt in one
     /// pass over the particles (the result differs from `steps` single steps by rounding only).
     /// The run sums forces in its own padded loads: it reads the particle set's force and torque
     /// first (the caller may have changed them, as set_external_force does) and writes them back
-    /// at the end.
-    void run(std::uint64_t steps) {
+    /// at the end. `follow` is called with the order of every re-sort in the run.
+    template <ReorderFollower Follow = NoFollower>
+    void run(std::uint64_t steps, Follow follow = {}) {
         if (steps == 0) return;
         loads_.fetch(p_.force, p_.torque, threads_);
-        kick_drift<false>();
+        kick_drift<false>(follow);
         finish_step();
         for (std::uint64_t s = 1; s < steps; ++s) {
-            kick_drift<true>();
+            kick_drift<true>(follow);
             finish_step();
         }
         closing_kick();
@@ -171,9 +204,11 @@ public:
 
     /// Recomputes forces and torques at the current state (after the caller changed velocities,
     /// external forces or positions), advancing the contact histories over a step as a step's
-    /// force evaluation does. Rebuilds the list first when positions changed.
-    void refresh(bool positions_changed = false) {
-        if (positions_changed) rebuild();
+    /// force evaluation does. Rebuilds the list first when positions changed (which may re-sort
+    /// the particles: `follow` is then called with the order).
+    template <ReorderFollower Follow = NoFollower>
+    void refresh(bool positions_changed = false, Follow follow = {}) {
+        if (positions_changed) rebuild(follow);
         compute_forces();
     }
 
@@ -235,42 +270,58 @@ private:
 
     /// Bins particles into cells, re-sorts them spatially when due, and rebuilds the Verlet list
     /// carrying the contact history over.
-    void rebuild() {
+    template <ReorderFollower Follow>
+    void rebuild(Follow& follow) {
         auto t0 = std::chrono::steady_clock::now();
-        rebuild_in_order(search_.plan_rebuild(p_.position));
+        rebuild_in_order(search_.plan_rebuild(p_.position), follow);
         ++timings_.rebuilds;
         timings_.neighbor += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     }
 
-    /// Puts the particles and their loads (mid-run they hold the base forces) in the order
-    /// `old_of_new` (empty: as they are), then rebuilds the list and everything derived from it.
-    void rebuild_in_order(std::span<const std::uint32_t> old_of_new) {
+    void rebuild() {
+        NoFollower none;
+        rebuild(none);
+    }
+
+    /// Puts the particles, their held external forces and their loads (mid-run they hold the
+    /// base forces) in the order `old_of_new` (empty: as they are), and the caller's arrays
+    /// through `follow`; then rebuilds the list and everything derived from it.
+    template <ReorderFollower Follow>
+    void rebuild_in_order(std::span<const std::uint32_t> old_of_new, Follow& follow) {
         if (!old_of_new.empty()) {
             p_.permute(old_of_new);
+            particles::permute_rows(external_force_, old_of_new);
             loads_.permute(old_of_new);
+            follow(old_of_new);
+            ++reorders_;
         }
         search_.rebuild(p_.position, p_.radius, old_of_new, walls_, threads_);
         prepare_loads();
+    }
+
+    void rebuild_in_order(std::span<const std::uint32_t> old_of_new) {
+        NoFollower none;
+        rebuild_in_order(old_of_new, none);
     }
 
     void prepare_loads() { loads_.prepare(search_.list().offsets, search_.list().partners, threads_); }
 
     /// The particles' arrays as velocity Verlet sees them.
     VerletArrays verlet_arrays() {
-        return {p_.position, p_.velocity, p_.angular_velocity, loads_.loads(), p_.fluid_force,
+        return {p_.position, p_.velocity, p_.angular_velocity, loads_.loads(), external_force_,
                 search_.reference_positions(), p_.mass, p_.inverse_mass, p_.inverse_inertia, p_.radius};
     }
 
     /// The opening half-kick and the drift of a step, with the previous step's closing
     /// half-kick first when `ClosePrevious`; then the rebuild test on the largest move.
-    template <bool ClosePrevious>
-    void kick_drift() {
+    template <bool ClosePrevious, class Follow>
+    void kick_drift(Follow& follow) {
         const auto t0 = std::chrono::steady_clock::now();
         const DriftOutcome d =
             dem::kick_drift<ClosePrevious>(verlet_arrays(), settings_.time_step, settings_.gravity, column_, threads_);
         if (d.lost && settings_.check_particles) report_bad_particle();
         timings_.integrate += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        if (search_.rebuild_due(d.max_move2)) rebuild();
+        if (search_.rebuild_due(d.max_move2)) rebuild(follow);
     }
 
     /// The forces at the new positions; the step's clock advances.
@@ -315,7 +366,7 @@ private:
             // A thread writes only its own range's loads and its own spill buffer until the
             // barrier below, so it starts without waiting for the others.
             if (!base_forces_set)
-                for (std::size_t i = begin; i < end; ++i) start_load(loads_[i], p_.mass[i], g, p_.fluid_force[i]);
+                for (std::size_t i = begin; i < end; ++i) start_load(loads_[i], p_.mass[i], g, external_force_[i]);
             contacts_.template evaluate<Mode>(t, begin, end, spill, in);
 #pragma omp barrier
             loads_.add_spills(t);
@@ -324,6 +375,8 @@ private:
     }
 
     particles::ParticleSet p_;
+    std::vector<Vec3> external_force_;  // held per particle, in p_'s order (set_external_force)
+    std::uint64_t reorders_ = 0;        // re-sorts of p_ since construction
     particles::SpeciesTable species_;
     geometry::Column column_;
     geometry::Walls walls_;

@@ -14,7 +14,7 @@
 //
 //   io::ParticleSeries parts{"out/particles"};                     // new series (truncates)
 //   parts.write(t, particle_set);                                   // + optional extra arrays:
-//   parts.write(t, particle_set, {io::NamedArray::vec3("fluid_force", p.fluid_force)});
+//   parts.write(t, particle_set, {io::NamedArray::vec3("fluid_force", dem.external_forces())});
 //
 //   io::GridSpec g{.origin = {-0.07, -0.07, 0.0}, .spacing = {dx, dy, dz}, .cells = {nx, ny, nz}};
 //   io::GridSeries fluid{"out/fluid", g, io::SeriesMode::append, restart_time};

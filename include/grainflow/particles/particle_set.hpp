@@ -24,14 +24,16 @@ void permute_rows(V& v, std::span<const std::uint32_t> order, std::size_t row = 
 ///
 /// Index order is an implementation detail (the solver re-sorts particles spatially); `id` is the
 /// stable identity a user refers to.
+///
+/// The set holds what the DEM integrates and reports; a force from outside the DEM is held by the
+/// DEM itself (DemSolver::external_forces()) and the coupling's drag by the coupling
+/// (CfdDem::drag_forces()), both in this set's order.
 struct ParticleSet {
     std::vector<Vec3> position;
     std::vector<Vec3> velocity;
     std::vector<Vec3> angular_velocity;
     std::vector<Vec3> force;             ///< contact + body force of the current step
     std::vector<Vec3> torque;
-    std::vector<Vec3> fluid_force;       ///< drag + pressure gradient + buoyancy, held between couplings
-    std::vector<Vec3> drag_force;        ///< the drag part of fluid_force (what the fluid feels)
     std::vector<double> radius;
     std::vector<double> mass;
     std::vector<double> inverse_mass;
@@ -51,8 +53,6 @@ struct ParticleSet {
         f("angular_velocity", angular_velocity);
         f("force", force);
         f("torque", torque);
-        f("fluid_force", fluid_force);
-        f("drag_force", drag_force);
         f("radius", radius);
         f("mass", mass);
         f("inverse_mass", inverse_mass);
@@ -85,8 +85,6 @@ struct ParticleSet {
         angular_velocity.push_back(w);
         force.push_back(Vec3::Zero());
         torque.push_back(Vec3::Zero());
-        fluid_force.push_back(Vec3::Zero());
-        drag_force.push_back(Vec3::Zero());
         radius.push_back(r);
         mass.push_back(m);
         inverse_mass.push_back(1.0 / m);
