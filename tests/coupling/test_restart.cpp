@@ -8,6 +8,7 @@
 #include <fstream>
 #include <cstring>
 #include <filesystem>
+#include <map>
 #include <span>
 
 using namespace grainflow;
@@ -26,7 +27,7 @@ std::filesystem::path scratch(const std::string& name) {
 
 /// The settled box bed, stirred (random velocities up to 0.1 m/s) so that the Verlet list is
 /// rebuilt and the particles re-sorted within a few coupling steps, with a thin skin.
-RestartModel make_model() {
+RestartModel make_model(coupling::FluidSampling sampling = coupling::FluidSampling::mapping_weights) {
     particles::ParticleSet bed = cpl_test::settled_box_bed();
     Random rng(7);
     for (auto& v : bed.velocity) v = Vec3(rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1));
@@ -39,7 +40,7 @@ RestartModel make_model() {
     dem::DemSolver<> dem(std::move(bed), std::move(species), column, ds);
     const fluid::PisoSettings piso{.execution = ds.execution};
     return RestartModel(std::move(dem), fluid::make_vans_piso(fluid::Grid(column, {8, 8, 32}), media::water(), piso),
-                        media::water(), {.superficial_velocity = 0.08});
+                        media::water(), {.superficial_velocity = 0.08, .fluid_sampling = sampling});
 }
 
 template <class T, class A>
@@ -117,6 +118,64 @@ TEST_CASE("restart: N coupling steps, checkpoint, a fresh model restored runs N 
     std::size_t with_history = 0;
     for (const auto& h : resumed.dem().neighbor_list().history) with_history += h.shear.squaredNorm() > 0.0;
     CHECK(with_history > 0);
+}
+
+TEST_CASE("the held fluid force (the DEM's) and the drag (the coupling's) stay with their particles through the "
+          "DEM's re-sorts and a checkpoint") {
+    // With trilinear sampling the fluid force is drag - V grad p(x) - rho_f V g with grad p read
+    // at the particle's position at the coupling, from the fluid as the step left it: so the
+    // force the DEM holds and the coupling's drag of one particle, matched by index after the
+    // step's re-sorts, must differ by exactly that, at the position that particle (by id) had.
+    RestartModel m = make_model(coupling::FluidSampling::trilinear);
+    const double rho_f = m.medium().density;
+    const Vec3 g = m.dem().settings().gravity;
+    int resorted_steps = 0;
+    for (int s = 0; s < 6; ++s) {
+        std::map<std::uint64_t, Vec3> at_coupling;  // positions by id as the step's forces see them
+        for (std::size_t i = 0; i < m.particles().size(); ++i) at_coupling[m.particles().id[i]] = m.particles().position[i];
+        const auto sorts = m.dem().reorder_count();
+        m.step();
+        resorted_steps += m.dem().reorder_count() > sorts;
+        const auto& p = m.particles();
+        const auto fluid = m.dem().external_forces();
+        const auto drag = m.drag_forces();
+        REQUIRE(fluid.size() == p.size());
+        REQUIRE(drag.size() == p.size());
+        double worst = 0.0, scale = 0.0;
+        for (std::size_t i = 0; i < p.size(); ++i) {
+            const double v = sphere_volume(p.radius[i]);
+            const Vec3 rest = -v * m.fluid().pressure_gradient_at(at_coupling.at(p.id[i])) - rho_f * v * g;
+            worst = std::max(worst, (fluid[i] - drag[i] - rest).norm());
+            scale = std::max(scale, drag[i].norm());
+        }
+        INFO("step " << s << ": largest drag " << scale << " N, largest mismatch " << worst << " N");
+        CHECK(scale > 0.0);
+        CHECK(worst <= 1e-12 * scale);
+    }
+    INFO("coupling steps whose DEM run re-sorted the particles: " << resorted_steps);
+    REQUIRE(resorted_steps >= 2);
+
+    // A checkpoint holds both, in the particles' order, under the names checkpoints always had.
+    const auto dir = scratch("forces_round_trip");
+    save(m, dir / "checkpoint.h5");
+    {
+        io::read_checkpoint(dir / "checkpoint.h5", [&](io::StateReader& r) {
+            CHECK(r.has("dem/particles/fluid_force"));
+            CHECK(r.has("dem/particles/drag_force"));
+        });
+    }
+    RestartModel resumed = make_model(coupling::FluidSampling::trilinear);
+    load(resumed, dir / "checkpoint.h5");
+    CHECK(bitwise_equal(resumed.particles().id, m.particles().id));
+    CHECK(bitwise_equal(resumed.dem().external_forces(), m.dem().external_forces()));
+    CHECK(bitwise_equal(resumed.drag_forces(), m.drag_forces()));
+    // A re-sort outside step() leaves the drag behind: asking for it then is refused, until the
+    // next step computes it afresh in the new order.
+    resumed.dem().refresh(true);
+    REQUIRE(resumed.dem().reorder_count() > 0);
+    CHECK_THROWS_WITH(resumed.drag_forces(), Catch::Contains("re-sorted its particles"));
+    resumed.step();
+    CHECK(resumed.drag_forces().size() == resumed.particles().size());
 }
 
 TEST_CASE("restart: a checkpoint that fails while being written leaves the previous one usable") {

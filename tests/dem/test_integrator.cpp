@@ -5,8 +5,13 @@
 // flight through DemSolver, with the force held by set_external_force.
 #include "dem_test_util.hpp"
 #include <catch2/catch.hpp>
+#include <grainflow/core/random.hpp>
 #include <grainflow/dem/integrator.hpp>
+#include <algorithm>
 #include <cmath>
+#include <span>
+#include <string>
+#include <string_view>
 #include <vector>
 
 using namespace grainflow;
@@ -223,4 +228,65 @@ TEST_CASE("a changed external force enters the current force at once and is held
         CHECK(q.force[0].norm() == 0.0);  // the other particle felt nothing
         CHECK(q.velocity[0].norm() == 0.0);
     }
+}
+
+TEST_CASE("the held external forces and a caller's arrays stay with their particles through the DEM's re-sorts",
+          "[dem][integrator]") {
+    // Stirred spheres in a box with a thin skin: the list is rebuilt, and the arrays re-sorted,
+    // every few steps. Each particle holds an external force of its own; the caller's arrays
+    // (ids, a force of its own per particle) follow through the follower given to run() and
+    // refresh(). Matched by id afterwards, nothing may have moved to another particle.
+    particles::ParticleSet p;
+    Random rng(5);
+    for (int k = 0; k < 4; ++k)
+        for (int j = 0; j < 6; ++j)
+            for (int i = 0; i < 6; ++i)
+                p.add({-0.0125 + 5e-3 * i, -0.0125 + 5e-3 * j, 0.003 + 5e-3 * k}, 1.5e-3 + 3e-4 * rng.uniform(), 2500.0, 0,
+                      Vec3(rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2)));
+    auto s = settings(5e-6);
+    s.skin = 1e-4;
+    s.execution.threads = 2;
+    dem::DemSolver<> dem(p, glass_species(0.9), geometry::Column::box(0.03, 0.03, 0.03), s);
+    auto held_of = [](std::uint64_t id) { return Vec3(1e-6 * static_cast<double>(id % 7), -2e-6, 3e-7 * static_cast<double>(id)); };
+    auto mine_of = [](std::uint64_t id) { return Vec3(static_cast<double>(id), 0.5, -1.0); };
+    const auto& q = dem.particles();
+    std::vector<std::uint64_t> ids(q.id.begin(), q.id.end());
+    std::vector<Vec3> mine(q.size());
+    for (std::size_t i = 0; i < q.size(); ++i) {
+        dem.set_external_force(i, held_of(q.id[i]));
+        mine[i] = mine_of(q.id[i]);
+    }
+    auto follow = [&](std::span<const std::uint32_t> old_of_new) {
+        particles::permute_rows(ids, old_of_new);
+        particles::permute_rows(mine, old_of_new);
+    };
+    auto check_matched = [&] {
+        REQUIRE(dem.external_forces().size() == q.size());
+        std::size_t wrong = 0;
+        for (std::size_t i = 0; i < q.size(); ++i)
+            wrong += dem.external_forces()[i] != held_of(q.id[i]) || dem.external_force(i) != held_of(q.id[i]) ||
+                     ids[i] != q.id[i] || mine[i] != mine_of(q.id[i]);
+        CHECK(wrong == 0);
+    };
+    const auto sorts_at_start = dem.reorder_count();
+    for (int r = 0; r < 10; ++r) {
+        dem.run(40, follow);
+        check_matched();
+    }
+    INFO("rebuilds " << dem.timings().rebuilds << ", re-sorts " << dem.reorder_count() - sorts_at_start);
+    CHECK(dem.reorder_count() - sorts_at_start >= 3);
+    const auto sorts = dem.reorder_count();
+    dem.refresh(true, follow);  // a rebuild re-sorts (sort_every = 1)
+    CHECK(dem.reorder_count() == sorts + 1);
+    check_matched();
+    dem.step(follow);
+    check_matched();
+
+    // The held forces are the DEM's restart state, under the name checkpoints always gave them;
+    // the drag (the coupling's) is not.
+    std::vector<std::string> names;
+    auto record = [&](std::string_view name, auto&) { names.emplace_back(name); };
+    dem.visit_state(record);
+    CHECK(std::count(names.begin(), names.end(), "particles/fluid_force") == 1);
+    CHECK(std::count(names.begin(), names.end(), "particles/drag_force") == 0);
 }
