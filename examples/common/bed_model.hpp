@@ -2,6 +2,9 @@
 // The coupled model of the bed programs (water_bed, air_bed) and of bench_cfd_dem, built in one
 // place so that the benchmark times the model the programs run.
 #include <grainflow/coupling/cfd_dem.hpp>
+#include <grainflow/dem/contact/hertz_mindlin.hpp>
+#include <grainflow/dem/contact/linear_spring_dashpot.hpp>
+#include <grainflow/dem/rolling/rolling.hpp>
 #include <grainflow/coupling/health.hpp>
 #include <grainflow/fluid/grid.hpp>
 #include <grainflow/particles/material.hpp>
@@ -14,9 +17,12 @@
 
 namespace grainflow::programs {
 
-/// The programs' model: the study's contact and rolling laws; drag and void fraction chosen.
+/// The programs' model: contact law, rolling resistance, drag and void fraction chosen.
+template <class Law, class Rolling, class Drag, class Scheme>
+using BedModelOf = coupling::CfdDem<fluid::VansPiso<>, Law, Rolling, Drag, Scheme>;
+/// ... with the study's contact and rolling laws.
 template <class Drag, class Scheme>
-using BedModel = coupling::CfdDem<fluid::VansPiso<>, dem::HertzMindlin, dem::rolling::ConstantTorque, Drag, Scheme>;
+using BedModel = BedModelOf<dem::HertzMindlin, dem::rolling::ConstantTorque, Drag, Scheme>;
 
 /// What the model is built from, beside the particles.
 struct BedModelSpec {
@@ -35,14 +41,19 @@ struct BedModelSpec {
     int threads = 0;  ///< of the DEM, the mapping and the fluid alike (one ExecutionContext); 0: all
     coupling::VoidFractionRate void_fraction_rate = coupling::VoidFractionRate::solid_continuity;
     coupling::FluidSampling fluid_sampling = coupling::FluidSampling::mapping_weights;
+    std::string contact = "hertz-mindlin";   ///< --contact: hertz-mindlin | linear-spring-dashpot
+    std::string rolling = "constant-torque"; ///< --rolling: constant-torque | none | epsd
+    bool normal_force_clamp = false;         ///< --normal-force-clamp: Fn clamped at 0 (limit_force)
+    double lsd_stiffness = 1.0e4;            ///< --lsd-stiffness: kn of the linear spring (N/m)
 };
 
 /// One species table entry per species of `bed`, all of `material` (the study's beads differ
 /// only in size).
-inline dem::SpeciesTable<> species_of(const particles::ParticleSet& bed, const particles::Material& material) {
+template <class Law = dem::HertzMindlin, class Rolling = dem::rolling::ConstantTorque>
+dem::SpeciesTable<Law, Rolling> species_of(const particles::ParticleSet& bed, const particles::Material& material) {
     std::uint32_t nspecies = 1;
     for (auto s : bed.species) nspecies = std::max(nspecies, s + 1);
-    return dem::SpeciesTable<>(std::vector<particles::Material>(nspecies, material), material);
+    return dem::SpeciesTable<Law, Rolling>(std::vector<particles::Material>(nspecies, material), material);
 }
 
 /// The fluid Courant number at which a run stops: 1 for the default sub-step target of 0.5, twice
@@ -56,15 +67,15 @@ inline coupling::HealthLimits health_limits_for(const BedModelSpec& spec) {
     return limits;
 }
 
-template <class Drag, class Scheme>
-BedModel<Drag, Scheme> make_bed_model(const BedModelSpec& spec, particles::ParticleSet bed, Drag drag = {},
-                                      Scheme scheme = {}) {
-    auto species = species_of(bed, spec.material);
+template <class Law, class Rolling, class Drag, class Scheme>
+BedModelOf<Law, Rolling, Drag, Scheme> make_bed_model_of(const BedModelSpec& spec, particles::ParticleSet bed, Law law,
+                                                         Rolling rolling, Drag drag, Scheme scheme) {
+    auto species = species_of<Law, Rolling>(bed, spec.material);
     const ExecutionContext execution{spec.threads};
     dem::DemSettings ds;
     ds.time_step = spec.dt_dem;
     ds.execution = execution;
-    dem::DemSolver<> dem(std::move(bed), std::move(species), spec.column, ds);
+    dem::DemSolver<Law, Rolling> dem(std::move(bed), std::move(species), spec.column, ds, law, rolling);
     coupling::CouplingSettings cs;
     cs.superficial_velocity = spec.us;
     cs.coupling_interval = spec.coupling_interval;
@@ -78,9 +89,16 @@ BedModel<Drag, Scheme> make_bed_model(const BedModelSpec& spec, particles::Parti
     piso.courant_warning = std::max(piso.courant_warning, 1.2 * spec.max_courant);
     piso.courant_limit = courant_stop_for(spec.max_courant);
     piso.execution = execution;
-    return BedModel<Drag, Scheme>(std::move(dem),
-                                  fluid::make_vans_piso(fluid::Grid(spec.column, spec.cells), spec.medium, piso),
-                                  spec.medium, cs, drag, scheme);
+    return BedModelOf<Law, Rolling, Drag, Scheme>(
+        std::move(dem), fluid::make_vans_piso(fluid::Grid(spec.column, spec.cells), spec.medium, piso), spec.medium, cs,
+        drag, scheme);
+}
+
+/// The model with the study's contact and rolling laws (bench_cfd_dem's).
+template <class Drag, class Scheme>
+BedModel<Drag, Scheme> make_bed_model(const BedModelSpec& spec, particles::ParticleSet bed, Drag drag = {},
+                                      Scheme scheme = {}) {
+    return make_bed_model_of(spec, std::move(bed), dem::HertzMindlin{}, dem::rolling::ConstantTorque{}, drag, scheme);
 }
 
 /// Wall time of a run outside the model's own step: analysers, health checks, output.

@@ -66,6 +66,17 @@ app::Options make_options(const char* name, const media::Fluid& default_medium) 
     opt.add_double("spread-factor", 1.8,
                    "with --void-fraction spread: the kernel's half-width over the particle radius (capped at 2.45 cells)",
                    {.min = 1.0, .max = 10.0});
+    opt.add_choice("contact", "hertz-mindlin", {"hertz-mindlin", "linear-spring-dashpot"},
+                   "contact law: Hertz-Mindlin with viscoelastic damping (the study's) or a linear spring-dashpot "
+                   "(--lsd-stiffness); theory.md");
+    opt.add_double("lsd-stiffness", 1.0e4, "with --contact linear-spring-dashpot: the normal stiffness kn [N/m]",
+                   {.min = 0.0, .min_open = true, .max = 1e12});
+    opt.add_choice("rolling", "constant-torque", {"constant-torque", "none", "epsd"},
+                   "rolling resistance: constant directional torque (the study's), none, or the elastic-plastic "
+                   "spring-dashpot (EPSD); --contact other than hertz-mindlin or --rolling other than constant-torque "
+                   "runs with --drag difelice");
+    opt.add_flag("normal-force-clamp", "clamp the normal contact force at 0 (no attraction at the end of a damped "
+                                       "contact; off in the study and by default in LIGGGHTS)");
     opt.add_choice("void-fraction-rate", "solid-continuity", {"solid-continuity", "direct", "off"},
                    "d af/dt of the fluid's continuity equation: from the solid continuity equation (smooth), the "
                    "mapped af's change over a step, or none (CFDEMcoupling's default); theory.md");
@@ -188,6 +199,10 @@ BedModelSpec model_spec_from(const app::Options& opt, const media::Fluid& defaul
     spec.threads = static_cast<int>(opt.integer("threads"));
     spec.ramp_time = opt.real("ramp-time");
     spec.max_courant = opt.real("max-courant");
+    spec.contact = opt.text("contact");
+    spec.rolling = opt.text("rolling");
+    spec.normal_force_clamp = opt.flag("normal-force-clamp");
+    spec.lsd_stiffness = opt.real("lsd-stiffness");
     const std::string& rate = opt.text("void-fraction-rate");
     spec.void_fraction_rate = rate == "direct" ? coupling::VoidFractionRate::direct
                               : rate == "off"  ? coupling::VoidFractionRate::off
