@@ -11,7 +11,8 @@ numbers beside the study's. Runs still going (no summary.json yet) are drawn fro
 timeseries.csv as far as they got; the table says what is missing.
 
 Needs Python 3 with numpy and matplotlib (Debian: python3-numpy python3-matplotlib). Everything
-is read from the analysers' CSV files and summary.json; the HDF5 snapshots (particles.h5,
+is read from the analysers' CSV files and summary.json, and the time-averaged fields from
+time_average.h5 when h5py is installed (python3-h5py); the HDF5 snapshots (particles.h5,
 fluid.h5, with their .xdmf) are for ParaView and h5py scripts. Prints the PNGs it wrote.
 """
 import argparse
@@ -30,6 +31,7 @@ import numpy as np  # noqa: E402
 
 G = 9.80665
 written = []
+PROFILE_HEIGHT = None  # --profile-height
 
 
 def read_csv(path):
@@ -214,6 +216,9 @@ def plot_run(d):
             fig.suptitle(f"mid-plane y = 0 at t = {t:.3g} s: {title}", fontsize=10)
             save(fig, p("mid_plane.png"))
 
+    # Time-averaged fields (time_average.h5, from h5py when it is installed) and their axial profile.
+    plot_time_average(d, s, title, avg_from)
+
     # Trajectories in 3D.
     if os.path.exists(p("trajectories.csv")):
         c = read_csv(p("trajectories.csv"))
@@ -229,6 +234,70 @@ def plot_run(d):
         ax.set_title("particle trajectories (dot: start)\n" + title, fontsize=9)
         ax.legend(fontsize=7, loc="upper left")
         save(fig, p("trajectories.png"))
+
+
+def plot_time_average(d, s, title, avg_from):
+    """The time-averaged mid-plane maps (void fraction, fluid and solids axial velocity) and a lateral
+    profile of the mean void fraction at PROFILE_HEIGHT (default: half the mean bed height), from
+    time_average.h5; the axial profile from time_average.csv."""
+    p = lambda name: os.path.join(d, name)  # noqa: E731
+    if os.path.exists(p("time_average.csv")):
+        c = read_csv(p("time_average.csv"))
+        if len(c["z_m"]):
+            fig, ax = plt.subplots(figsize=(5, 6))
+            ax.plot(1.0 - c["void_fraction_mean"], c["z_m"] * 1e3, label="mean solids fraction 1 - <af>")
+            ax.set_xlabel("mean solids fraction")
+            ax.set_ylabel("z (mm)")
+            ax2 = ax.twiny()
+            ax2.plot(c["solids_velocity_mean_z_m_s"] * 1e3, c["z_m"] * 1e3, "C1", lw=0.8)
+            ax2.set_xlabel("mean solids axial velocity (mm/s, orange)")
+            ax.set_title(f"time averages, t >= {avg_from:.3g} s: {title}", fontsize=9)
+            save(fig, p("time_average_axial.png"))
+    if not os.path.exists(p("time_average.h5")):
+        return
+    try:
+        import h5py
+    except ImportError:
+        print(f"note: h5py is not installed (Debian: python3-h5py): {p('time_average.h5')} not drawn", file=sys.stderr)
+        return
+    with h5py.File(p("time_average.h5"), "r") as f:
+        g = f[sorted(k for k in f.keys() if k.startswith("snapshot_"))[-1]]
+        af = g["void_fraction_mean"][...]
+        uf = g["fluid_velocity_mean"][...]
+        us = g["solids_velocity_mean"][...]
+        o = [f.attrs[f"origin_{a}"] for a in "xyz"]
+        h = [f.attrs[f"spacing_{a}"] for a in "xyz"]
+        t0, t1 = f.attrs["window_start_s"], f.attrs["window_end_s"]
+    nz, ny, nx = af.shape
+    j = ny // 2  # the mid-plane y = 0 (the middle row)
+    extent = [o[0] * 1e3, (o[0] + nx * h[0]) * 1e3, o[2] * 1e3, (o[2] + nz * h[2]) * 1e3]
+    solids = 1.0 - af[:, j, :]
+    panels = [(solids, "mean solids fraction 1 - <af>", "viridis", False),
+              (uf[:, j, :, 2] * 1e3, "mean fluid axial velocity (mm/s)", "coolwarm", True),
+              (np.where(solids > 0.01, us[:, j, :, 2] * 1e3, np.nan), "mean solids axial velocity (mm/s)", "coolwarm",
+               True)]
+    fig, axes = plt.subplots(1, 3, figsize=(12, 6))
+    for ax, (img, label, cmap, symmetric) in zip(axes, panels):
+        vmax = np.nanmax(np.abs(img)) if symmetric and np.isfinite(img).any() else None
+        im = ax.imshow(img, origin="lower", extent=extent, aspect="equal", cmap=cmap,
+                       vmin=-vmax if vmax else None, vmax=vmax)
+        fig.colorbar(im, ax=ax, shrink=0.8, label=label)
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("z (mm)")
+    fig.suptitle(f"time-averaged mid-plane y = 0, {t0:.3g}-{t1:.3g} s: {title}", fontsize=10)
+    save(fig, p("time_average_mid_plane.png"))
+    height = PROFILE_HEIGHT if PROFILE_HEIGHT is not None else 0.5 * s.get("bed_height_mean_m", 0.0)
+    k = int(np.clip((height - o[2]) / h[2], 0, nz - 1))
+    x = (o[0] + (np.arange(nx) + 0.5) * h[0]) * 1e3
+    fig, ax = plt.subplots(figsize=(6, 4))
+    row = af[k, j, :]
+    open_cells = row < 1.0 - 1e-12  # the cut-cell wall: cells outside the column keep af = 1 and no solid
+    ax.plot(x[open_cells], row[open_cells], "o-", ms=3)
+    ax.set_xlabel("x (mm), y = 0")
+    ax.set_ylabel("mean void fraction <af>")
+    ax.set_title(f"lateral profile at z = {(o[2] + (k + 0.5) * h[2]) * 1e3:.1f} mm, {t0:.3g}-{t1:.3g} s\n{title}",
+                 fontsize=9)
+    save(fig, p("time_average_lateral.png"))
 
 
 def grid_image(s, z, v):
@@ -620,7 +689,12 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("dir", help="a run directory (summary.json) or a sweep directory (sweep.csv)")
     ap.add_argument("--no-runs", action="store_true", help="sweep: skip the figures of each run")
+    ap.add_argument("--profile-height", type=float, default=None,
+                    help="height (m) of the lateral profile of the mean void fraction (default: half the mean bed "
+                         "height)")
     a = ap.parse_args()
+    global PROFILE_HEIGHT
+    PROFILE_HEIGHT = a.profile_height
     d = a.dir
     if any(os.path.isdir(os.path.join(d, m)) for m in MEDIA) and not os.path.exists(os.path.join(d, "sweep.csv")):
         plot_paper(d)
