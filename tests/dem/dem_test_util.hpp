@@ -1,6 +1,7 @@
 #pragma once
 #include <grainflow/dem/dem_solver.hpp>
 #include <grainflow/dem/time_step.hpp>
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -42,6 +43,27 @@ inline dem::DemSettings settings(double dt, Vec3 gravity = Vec3::Zero()) {
     s.gravity = gravity;
     s.execution.threads = 1;
     return s;
+}
+
+/// A sphere's impact on the floor: its rebound speed over v0, the contact's duration (s) and its
+/// deepest overlap (m).
+struct FloorImpact {
+    double restitution, duration, peak_overlap;
+};
+
+/// Steps `dem` (particle 0 of radius r moving down at v0 onto the floor) until the contact has
+/// ended, at most `max_steps`.
+template <class Dem>
+FloorImpact floor_impact(Dem& dem, double r, double v0, int max_steps) {
+    double t_start = -1, t_end = -1, peak = 0;
+    for (int s = 0; s < max_steps && t_end < 0; ++s) {
+        dem.step();
+        const double overlap = r - dem.particles().position[0].z();
+        if (overlap > 0 && t_start < 0) t_start = dem.time();
+        if (overlap <= 0 && t_start >= 0) t_end = dem.time();
+        peak = std::max(peak, overlap);
+    }
+    return {dem.particles().velocity[0].z() / v0, t_end - t_start, peak};
 }
 
 }  // namespace grainflow::testing

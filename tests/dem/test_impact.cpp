@@ -39,15 +39,8 @@ Impact wall_impact(double e) {
     particles::ParticleSet p;
     p.add({0, 0, 1.2 * r}, r, rho, 0, {0, 0, -v0});
     dem::DemSolver<> dem(p, glass_species(e, 0.0), geometry::Column::box(0.04, 0.04, 0.1), settings(dt));
-    double t_start = -1, t_end = -1, peak = 0;
-    for (int s = 0; s < 20000 && t_end < 0; ++s) {
-        dem.step();
-        const double overlap = r - dem.particles().position[0].z();
-        if (overlap > 0 && t_start < 0) t_start = dem.time();
-        if (overlap <= 0 && t_start >= 0) t_end = dem.time();
-        peak = std::max(peak, overlap);
-    }
-    return {dem.particles().velocity[0].z() / v0, t_end - t_start, peak};
+    const auto i = grainflow::testing::floor_impact(dem, r, v0, 20000);
+    return {i.restitution, i.duration, i.peak_overlap};
 }
 
 // A sphere thrown radially outward at v0 onto the side wall of a cylinder, at azimuth `angle`

@@ -30,15 +30,8 @@ Rebound drop(double e, double v0, double eps, double dt) {
     dem::SpeciesTable<SecantHookeModel, dem::rolling::None> species(std::vector<particles::Material>{glass}, glass);
     dem::DemSolver<SecantHookeModel, dem::rolling::None> dem(p, species, geometry::Column::box(0.02, 0.02, 0.02),
                                                              settings(dt), {.normal = {.design_overlap = eps}});
-    double t_start = -1, t_end = -1, peak = 0;
-    for (int s = 0; s < 200000 && t_end < 0; ++s) {
-        dem.step();
-        const double overlap = r - dem.particles().position[0].z();
-        if (overlap > 0 && t_start < 0) t_start = dem.time();
-        if (overlap <= 0 && t_start >= 0) t_end = dem.time();
-        peak = std::max(peak, overlap);
-    }
-    return {dem.particles().velocity[0].z() / v0, t_end - t_start, peak};
+    const auto i = grainflow::testing::floor_impact(dem, r, v0, 200000);
+    return {i.restitution, i.duration, i.peak_overlap};
 }
 }  // namespace
 
