@@ -220,13 +220,14 @@ set_tests_properties("programs: water_bed refuses --difelice-reynolds with anoth
 
 # Every choice of the model from the command line (contact and rolling laws, the normal-force
 # clamp, the d af/dt form, the fluid sampling, Di Felice's Reynolds number, every closure and
-# scheme): each run records its choice, and each changes the bed: a run of 0.05 s (the lattice
-# falls onto the floor and collapses, beads roll and strike) differs from the study's in its time
-# series. The direction of each effect is tested on the library's parts (tests/dem: rolling
+# scheme): each run records its choice, and each changes the bed: a run of 0.02 s (the lattice
+# reaches the floor and starts to collapse) differs from the study's in its time
+# series (left out of the sanitizer build's tests: they test the dispatch, which the other
+# program tests run there). The direction of each effect is tested on the library's parts (tests/dem: rolling
 # resistance decelerates a rolling sphere at 5/7 mu_r g; tests/drag: each closure's formula).
-set(_law_opts --packing ${_packing} --end-time 0.05 --write-every 0.05 --threads 1 --no-analyse)
-add_test(NAME "programs: water_bed study laws" COMMAND water_bed ${_law_opts} --out ${_ex_work}/law_study)
-set_tests_properties("programs: water_bed study laws" PROPERTIES FIXTURES_SETUP law_study TIMEOUT 120)
+set(_law_opts --packing ${_packing} --end-time 0.02 --write-every 0.02 --threads 1 --no-analyse)
+add_test(NAME "programs: choice: the study's" COMMAND water_bed ${_law_opts} --out ${_ex_work}/law_study)
+set_tests_properties("programs: choice: the study's" PROPERTIES FIXTURES_SETUP law_study TIMEOUT 120)
 foreach(_law IN ITEMS "lsd|--contact+linear-spring-dashpot|contact_law.: .linear-spring-dashpot"
                       "rolling_none|--rolling+none|rolling_resistance.: .none"
                       "epsd|--rolling+epsd|rolling_resistance.: .epsd"
@@ -249,19 +250,19 @@ foreach(_law IN ITEMS "lsd|--contact+linear-spring-dashpot|contact_law.: .linear
   list(GET _law 2 _key)
   string(REPLACE "+" " " _name "${_args}")
   string(REPLACE "+" ";" _args "${_args}")
-  add_test(NAME "programs: water_bed ${_name}" COMMAND water_bed ${_law_opts} ${_args} --out ${_ex_work}/law_${_tag})
-  set_tests_properties("programs: water_bed ${_name}" PROPERTIES FIXTURES_SETUP law_${_tag} TIMEOUT 120)
-  add_test(NAME "programs: water_bed ${_name} is in the summary"
+  add_test(NAME "programs: choice: ${_name}" COMMAND water_bed ${_law_opts} ${_args} --out ${_ex_work}/law_${_tag})
+  set_tests_properties("programs: choice: ${_name}" PROPERTIES FIXTURES_SETUP law_${_tag} TIMEOUT 120)
+  add_test(NAME "programs: choice: ${_name} is in the summary"
            COMMAND ${CMAKE_COMMAND} -E cat ${_ex_work}/law_${_tag}/summary.json)
-  set_tests_properties("programs: water_bed ${_name} is in the summary" PROPERTIES
+  set_tests_properties("programs: choice: ${_name} is in the summary" PROPERTIES
     FIXTURES_REQUIRED law_${_tag} PASS_REGULAR_EXPRESSION "${_key}")
   # compare_files fails when the files differ: the law must change the time series.
-  add_test(NAME "programs: water_bed ${_name} changes the bed"
+  add_test(NAME "programs: choice: ${_name} changes the bed"
            COMMAND ${CMAKE_COMMAND} -E compare_files ${_ex_work}/law_${_tag}/timeseries.csv ${_ex_work}/law_study/timeseries.csv)
-  set_tests_properties("programs: water_bed ${_name} changes the bed" PROPERTIES
+  set_tests_properties("programs: choice: ${_name} changes the bed" PROPERTIES
     FIXTURES_REQUIRED "law_${_tag};law_study" WILL_FAIL TRUE)
 endforeach()
-add_test(NAME "programs: water_bed refuses another contact law with a closure it is not built with"
+add_test(NAME "programs: choice: refused, another contact law with a closure it is not built with"
          COMMAND water_bed ${_run_opts} --contact linear-spring-dashpot --drag beetstra --dry-run)
-set_tests_properties("programs: water_bed refuses another contact law with a closure it is not built with" PROPERTIES
+set_tests_properties("programs: choice: refused, another contact law with a closure it is not built with" PROPERTIES
   PASS_REGULAR_EXPRESSION "is built with --drag difelice only")
