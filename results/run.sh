@@ -44,6 +44,16 @@ run_one() {  # name program args...
         echo "$name: continuing from its checkpoint to $end s with $exe"
         "$exe" --restart "$dir/checkpoint.h5" --end-time "$end" --threads 1 >> "$dir/log.txt" 2>&1
     else
+        # commit.txt names the commit the run starts at: the programs must be built from it, so a
+        # build older than the last commit is refused (rebuild it, or set BIN to a current one).
+        local head_time bin_time
+        head_time=$(cd "$root" && git log -1 --format=%ct)
+        bin_time=$(stat -c %Y "$bin/$program" 2>/dev/null || echo 0)
+        if [ "$bin_time" -lt "$head_time" ]; then
+            echo "$name: not started: $bin/$program is older than the last commit; rebuild it first" \
+                 "(cmake --build build -j2 --target $program), since commit.txt would name a commit it was not built from"
+            return 1
+        fi
         echo "$name: starting"
         (cd "$root" && git rev-parse HEAD) > "$dir/commit.txt"
         "$bin/$program" "$@" --out "$dir" > "$dir/log.txt" 2>&1
