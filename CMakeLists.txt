@@ -14,6 +14,7 @@ option(GRAINFLOW_BUILD_EXAMPLES "Build the example programs" ${GRAINFLOW_TOP_LEV
 option(GRAINFLOW_BUILD_BENCH "Build the benchmarks" ${GRAINFLOW_TOP_LEVEL})
 option(GRAINFLOW_NATIVE "Compile grainflow's own programs for this machine's processor (-march=native)" ON)
 option(GRAINFLOW_SANITIZE "Build tests and examples with -fsanitize=address,undefined" OFF)
+option(GRAINFLOW_MPI "The MPI domain decomposition (<grainflow/parallel/...>, target grainflow::mpi) and its tests; needs MPI (Debian: libopenmpi-dev)" OFF)
 set(GRAINFLOW_PROGRAM_MODELS "all" CACHE STRING
   "Models water_bed and air_bed are built with: all (every contact and rolling law, closure, scheme and pressure solver) or study (the study's model with every void-fraction scheme: a shorter build, as for the sanitizer tests)")
 set_property(CACHE GRAINFLOW_PROGRAM_MODELS PROPERTY STRINGS all study)
@@ -50,6 +51,21 @@ add_library(grainflow::io ALIAS grainflow_io)
 set_target_properties(grainflow_io PROPERTIES EXPORT_NAME io)
 target_link_libraries(grainflow_io INTERFACE grainflow hdf5::hdf5)
 
+# The MPI decomposition (<grainflow/parallel/communicator.hpp>, distributed_dem.hpp): a target of its
+# own, so that the library needs no MPI unless asked for it.
+if(GRAINFLOW_MPI)
+  find_package(MPI COMPONENTS CXX)
+  if(NOT MPI_CXX_FOUND)
+    message(FATAL_ERROR "GRAINFLOW_MPI=ON, but no MPI was found for C++: install Debian's Open MPI "
+      "(apt-get install -y libopenmpi-dev openmpi-bin), or configure with -DGRAINFLOW_MPI=OFF")
+  endif()
+  add_library(grainflow_mpi INTERFACE)
+  add_library(grainflow::mpi ALIAS grainflow_mpi)
+  set_target_properties(grainflow_mpi PROPERTIES EXPORT_NAME mpi)
+  target_link_libraries(grainflow_mpi INTERFACE grainflow MPI::MPI_CXX)
+  target_compile_definitions(grainflow_mpi INTERFACE GRAINFLOW_WITH_MPI=1)
+endif()
+
 # Program support (<grainflow/app.hpp>: CLI options, case files through toml++, summary.json through
 # nlohmann-json): not the library, a target of its own for programs built on it. Debian's toml++ is
 # a compiled library (its target defines TOML_HEADER_ONLY=0): its parser is not rebuilt per program.
@@ -58,7 +74,11 @@ add_library(grainflow::app ALIAS grainflow_app)
 set_target_properties(grainflow_app PROPERTIES EXPORT_NAME app)
 target_link_libraries(grainflow_app INTERFACE grainflow nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus)
 
-install(TARGETS grainflow grainflow_io grainflow_app EXPORT grainflowTargets)
+set(_grainflow_targets grainflow grainflow_io grainflow_app)
+if(GRAINFLOW_MPI)
+  list(APPEND _grainflow_targets grainflow_mpi)
+endif()
+install(TARGETS ${_grainflow_targets} EXPORT grainflowTargets)
 install(DIRECTORY include/grainflow DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT grainflowTargets NAMESPACE grainflow:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/grainflow)
 configure_package_config_file(cmake/grainflowConfig.cmake.in

@@ -13,7 +13,7 @@ endif()
 # One test program per area: every tests/<area>/*.cpp joins test_<area>.
 file(GLOB _areas LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(area IN LISTS _areas)
-  if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${area} AND NOT area STREQUAL "consumer")
+  if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${area} AND NOT area MATCHES "^(consumer|mpi)$")
     file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
     if(_sources)
       add_executable(test_${area} ${_sources})
@@ -32,3 +32,25 @@ add_test(NAME "package: downstream find_package consumer"
           -DGUIDE_MD=${PROJECT_SOURCE_DIR}/docs/guide.md
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_work
           -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
+
+# The MPI tests (-DGRAINFLOW_MPI=ON): one program with an MPI main, run on 1, 2 and 3 ranks (more
+# ranks than cores: --oversubscribe), one thread per rank.
+if(GRAINFLOW_MPI)
+  file(GLOB _mpi_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_*.cpp)
+  add_library(grainflow_catch_mpi_main STATIC mpi/mpi_main.cpp)
+  target_link_libraries(grainflow_catch_mpi_main PUBLIC Catch2::Catch2 grainflow::mpi grainflow_dev_flags)
+  if(GRAINFLOW_SANITIZE)
+    target_compile_options(grainflow_catch_mpi_main PRIVATE -Wno-maybe-uninitialized)  # as grainflow_catch_main
+  endif()
+  add_executable(test_mpi ${_mpi_sources})
+  target_link_libraries(test_mpi PRIVATE grainflow_catch_mpi_main grainflow::mpi grainflow::io grainflow_dev_flags)
+  foreach(ranks 1 2 3)
+    add_test(NAME "mpi: ${ranks} ranks"
+      COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe ${MPIEXEC_PREFLAGS}
+              $<TARGET_FILE:test_mpi> ${MPIEXEC_POSTFLAGS})
+    # Open MPI refuses to start as root (CI runs as root) unless told twice that it is meant;
+    # LeakSanitizer reports Open MPI's own allocations at exit, which are not grainflow's.
+    set_tests_properties("mpi: ${ranks} ranks" PROPERTIES PROCESSORS ${ranks}
+      ENVIRONMENT "OMP_NUM_THREADS=1;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;ASAN_OPTIONS=detect_leaks=0")
+  endforeach()
+endif()

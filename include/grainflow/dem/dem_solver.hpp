@@ -217,6 +217,15 @@ public:
         compute_forces();
     }
 
+    /// Rebuilds the neighbour list at the current positions (re-sorting when a sort is due),
+    /// carrying the contact histories over, without evaluating forces: the force and torque of
+    /// the current state stay as they are. For an owner that put the particles and histories in
+    /// place through visit_state (the MPI decomposition's redistribution).
+    template <ReorderFollower Follow = NoFollower>
+    void rebuild_list(Follow follow = {}) {
+        rebuild(follow);
+    }
+
     /// Forces and torques at the current positions and velocities with the contact histories as
     /// they are: nothing is advanced (the histories are read with a step of 0 and not written).
     void recompute_forces() {

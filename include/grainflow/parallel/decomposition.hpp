@@ -1,0 +1,158 @@
+#pragma once
+// The Cartesian block decomposition that an MPI run shares between its fluid grid and its
+// particles: each rank owns a block of cells (cut on cell faces) and the particles whose centres
+// lie in it. Pure arithmetic, without MPI, so that a program can check a decomposition (and say
+// what is wrong with it) before any rank starts to work.
+#include <grainflow/core/error.hpp>
+#include <grainflow/core/types.hpp>
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <string>
+#include <string_view>
+
+namespace grainflow::parallel {
+
+/// Ranks along x, y and z.
+using RankGrid = std::array<int, 3>;
+
+/// Parses "NX,NY,NZ" (the --decomposition option) into ranks per axis, each >= 1.
+inline RankGrid parse_decomposition(std::string_view text) {
+    RankGrid r{};
+    std::size_t axis = 0, start = 0;
+    for (std::size_t k = 0; k <= text.size(); ++k) {
+        if (k < text.size() && text[k] != ',') continue;
+        const std::string_view part = text.substr(start, k - start);
+        int value = 0;
+        const auto [end, ec] = std::from_chars(part.data(), part.data() + part.size(), value);
+        if (axis >= 3 || part.empty() || ec != std::errc{} || end != part.data() + part.size() || value < 1)
+            grainflow::detail::fail("--decomposition {} is not three whole numbers >= 1: give the ranks along x, y and "
+                                    "z as NX,NY,NZ, e.g. 1,1,2 for two slabs along the column axis",
+                                    std::string(text));
+        r[axis++] = value;
+        start = k + 1;
+    }
+    if (axis != 3)
+        grainflow::detail::fail("--decomposition {} names {} axes: give the ranks along x, y and z as NX,NY,NZ, e.g. 1,1,2",
+                                std::string(text), axis);
+    return r;
+}
+
+/// A box of cells `cells` (NX, NY, NZ) over [lo, hi] cut into ranks[0] x ranks[1] x ranks[2] blocks
+/// on cell faces, as evenly as whole cells allow (block c of P along an axis of N cells holds
+/// cells N c / P .. N (c + 1) / P - 1). Rank r sits at (cx, cy, cz) with r = (cz PY + cy) PX + cx.
+///
+/// A particle belongs to the block of the cell its centre is in; a centre outside the box (a
+/// sphere pressed into a wall) counts as in the nearest cell, so every particle has one owner.
+class BlockDecomposition {
+public:
+    BlockDecomposition() = default;
+
+    /// Checks the decomposition for `rank_count` ranks: the ranks multiply to it, and every block
+    /// is at least two cells and `min_thickness` metres thick along each cut axis (the contact
+    /// cut-off plus the Verlet skin, so that a particle's contacts reach only the neighbouring
+    /// blocks). The messages name the values and the fix.
+    BlockDecomposition(RankGrid ranks, std::array<int, 3> cells, const Vec3& lo, const Vec3& hi, int rank_count,
+                       double min_thickness)
+        : ranks_(ranks), cells_(cells), lo_(lo), hi_(hi) {
+        for (int a = 0; a < 3; ++a) {
+            if (cells_[a] < 1) grainflow::detail::fail("the grid has {} cells along axis {}: it needs at least 1", cells_[a], a);
+            if (ranks_[a] < 1)
+                grainflow::detail::fail("the decomposition has {} ranks along axis {}: give at least 1", ranks_[a], a);
+            if (!(hi_[a] > lo_[a]))
+                grainflow::detail::fail("the decomposed box spans [{}, {}] m along axis {}: it must have a positive extent",
+                                        lo_[a], hi_[a], a);
+        }
+        const long product = static_cast<long>(ranks_[0]) * ranks_[1] * ranks_[2];
+        if (product != rank_count)
+            grainflow::detail::fail("--decomposition {},{},{} makes {} blocks, but the run has {} ranks: give three "
+                                    "numbers whose product is {} (e.g. 1,1,{} for slabs along the column axis)",
+                                    ranks_[0], ranks_[1], ranks_[2], product, rank_count, rank_count, rank_count);
+        static constexpr const char* axis_name[3] = {"x", "y", "z"};
+        for (int a = 0; a < 3; ++a) {
+            if (ranks_[a] == 1) continue;
+            const int thinnest = cells_[a] / ranks_[a];  // the smallest block holds floor(N / P) cells
+            const double h = cell_size(a), thickness = thinnest * h;
+            if (thinnest < 2 || thickness < min_thickness)
+                grainflow::detail::fail(
+                    "--decomposition {},{},{} cuts the {} cells along {} into blocks of {} cells ({} m): a block "
+                    "must be at least 2 cells and {} m (the contact cut-off plus the skin) thick; use at most {} "
+                    "ranks along {}",
+                    ranks_[0], ranks_[1], ranks_[2], cells_[a], axis_name[a], thinnest, thickness, min_thickness,
+                    max_ranks_along(a, min_thickness), axis_name[a]);
+        }
+    }
+
+    const RankGrid& ranks() const { return ranks_; }
+    const std::array<int, 3>& cells() const { return cells_; }
+    int rank_count() const { return ranks_[0] * ranks_[1] * ranks_[2]; }
+    double cell_size(int axis) const { return (hi_[axis] - lo_[axis]) / cells_[axis]; }
+
+    /// The block coordinates of rank r, and back.
+    std::array<int, 3> coordinates(int rank) const {
+        return {rank % ranks_[0], (rank / ranks_[0]) % ranks_[1], rank / (ranks_[0] * ranks_[1])};
+    }
+    int rank_at(const std::array<int, 3>& c) const { return (c[2] * ranks_[1] + c[1]) * ranks_[0] + c[0]; }
+
+    /// The first cell of block c along `axis`, and one past its last (c = P gives N).
+    int first_cell(int axis, int c) const {
+        return static_cast<int>(static_cast<long>(cells_[axis]) * c / ranks_[axis]);
+    }
+    /// Rank r's cells along each axis: [begin, end).
+    std::array<int, 3> cell_begin(int rank) const {
+        const auto c = coordinates(rank);
+        return {first_cell(0, c[0]), first_cell(1, c[1]), first_cell(2, c[2])};
+    }
+    std::array<int, 3> cell_end(int rank) const {
+        const auto c = coordinates(rank);
+        return {first_cell(0, c[0] + 1), first_cell(1, c[1] + 1), first_cell(2, c[2] + 1)};
+    }
+
+    /// The rank owning a particle centred at x.
+    int owner_of(const Vec3& x) const {
+        std::array<int, 3> c{};
+        for (int a = 0; a < 3; ++a) c[a] = block_along(a, cell_along(a, x[a]));
+        return rank_at(c);
+    }
+
+    /// The distance from x to rank r's block, with the blocks at the edge of the box reaching
+    /// out to infinity (they own what lies beyond it): 0 inside.
+    double distance_to_block(const Vec3& x, int rank) const {
+        const auto c = coordinates(rank);
+        double d2 = 0.0;
+        for (int a = 0; a < 3; ++a) {
+            const double h = cell_size(a);
+            const double below = c[a] == 0 ? -INFINITY : lo_[a] + first_cell(a, c[a]) * h;
+            const double above = c[a] == ranks_[a] - 1 ? INFINITY : lo_[a] + first_cell(a, c[a] + 1) * h;
+            const double gap = x[a] < below ? below - x[a] : (x[a] > above ? x[a] - above : 0.0);
+            d2 += gap * gap;
+        }
+        return std::sqrt(d2);
+    }
+
+private:
+    int cell_along(int axis, double v) const {
+        const int k = static_cast<int>(std::floor((v - lo_[axis]) / cell_size(axis)));
+        return std::clamp(k, 0, cells_[axis] - 1);
+    }
+    /// The block along `axis` holding cell k: the last c with first_cell(c) <= k.
+    int block_along(int axis, int k) const {
+        int c = static_cast<int>(static_cast<long>(k) * ranks_[axis] / cells_[axis]);
+        while (c + 1 < ranks_[axis] && first_cell(axis, c + 1) <= k) ++c;
+        while (c > 0 && first_cell(axis, c) > k) --c;
+        return c;
+    }
+    /// The most ranks along `axis` whose thinnest block passes the checks (1 when none does).
+    int max_ranks_along(int axis, double min_thickness) const {
+        for (int p = cells_[axis] / 2; p > 1; --p)
+            if ((cells_[axis] / p) * cell_size(axis) >= min_thickness) return p;
+        return 1;
+    }
+
+    RankGrid ranks_{1, 1, 1};
+    std::array<int, 3> cells_{1, 1, 1};
+    Vec3 lo_ = Vec3::Zero(), hi_ = Vec3::Ones();
+};
+
+}  // namespace grainflow::parallel

@@ -1,0 +1,517 @@
+#pragma once
+// The DEM over MPI ranks: each rank owns the particles whose centres lie in its block of the
+// decomposition (decomposition.hpp) and holds ghost copies of the particles of other blocks
+// within reach of its own, and steps them with the library's DemSolver, unchanged.
+//
+// One step on every rank: the local solver steps its owned and ghost particles; the ghosts'
+// state (position, velocity, angular velocity, force and torque) is then overwritten with their
+// owners', so that the ghosts' next kick and drift repeat their owners' and a ghost stands where
+// its owner stands at every force evaluation. A contact between an owned particle and a ghost
+// is evaluated on both ranks, each keeping the force on its own particle (the symmetric
+// scheme: no force is sent back, and the pair's history is kept on both ranks).
+//
+// Once a particle anywhere has moved half the skin since the last redistribution, the ranks
+// redistribute: every owned particle goes to the owner of its block, carrying its state, its
+// wall histories and the histories of its contacts (keyed by its partners' ids); the ghosts are
+// sent afresh; each rank orders its owned particles, then its ghosts, by neighbour cell and id,
+// and puts them with their histories into its solver.
+//
+// Why the ghost layer is 2 r_max + 1.5 skin wide: ownership and the ghost set are fixed
+// between redistributions, during which no particle moves more than half the skin (plus the one
+// step that reveals it). A pair in contact was then within r_i + r_j + skin (+ two steps' moves)
+// at the redistribution, so the partner of an owned particle is always on its rank. The same
+// bound makes the carried histories complete: a contact forms only between partners of the
+// Verlet list built at the last redistribution, and every such partner is on the owner's rank.
+#include <grainflow/core/error.hpp>
+#include <grainflow/dem/dem_solver.hpp>
+#include <grainflow/parallel/communicator.hpp>
+#include <grainflow/parallel/decomposition.hpp>
+#include <algorithm>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace grainflow::parallel {
+
+/// One particle as it travels between ranks: its state and what the solver holds for it.
+struct ParticleRecord {
+    double x[3], v[3], w[3], f[3], t[3], held[3];
+    double radius, mass, inverse_mass, inverse_inertia;
+    std::uint64_t id;
+    std::uint32_t species, coordination_number;
+};
+
+/// A contact history (tangential displacement and the rolling model's vector) as plain numbers.
+struct HistoryRecord {
+    double shear[3] = {0, 0, 0}, rolling[3] = {0, 0, 0};
+};
+
+/// The history of particle `owner`'s contact with particle `partner`, in `owner`'s orientation
+/// (the normal pointing from the partner to the owner).
+struct PairRecord {
+    std::uint64_t owner, partner;
+    HistoryRecord history;
+};
+
+/// The state a ghost is refreshed with after every step.
+struct GhostState {
+    double x[3], v[3], w[3], f[3], t[3];
+};
+
+template <dem::ContactLaw Law = dem::HertzMindlin, dem::RollingResistance Rolling = dem::rolling::ConstantTorque>
+class DistributedDem {
+public:
+    using Solver = dem::DemSolver<Law, Rolling>;
+    using History = typename Solver::History;
+    using Species = typename Solver::Species;
+
+    /// The particles `all` (the same on every rank, e.g. read from a packing) distributed over
+    /// the ranks of `comm` by `decomposition`. The Verlet skin is the whole bed's (settings.skin,
+    /// or 0.4 of the smallest radius), the same on every rank. The local solvers keep their
+    /// particles in the order the redistribution gives them (settings.sort_every is set to 0).
+    DistributedDem(Communicator comm, BlockDecomposition decomposition, const particles::ParticleSet& all,
+                   Species species, geometry::Column column, dem::DemSettings settings, Law law = {},
+                   Rolling rolling = {})
+        : comm_(comm), decomposition_(decomposition), species_(std::move(species)), column_(column),
+          settings_(settings), law_(law), rolling_(rolling) {
+        if (all.empty()) throw error("the DEM needs at least one particle");
+        if (decomposition_.rank_count() != comm_.size())
+            grainflow::detail::fail("the decomposition has {} blocks, but the run has {} ranks", decomposition_.rank_count(),
+                                    comm_.size());
+        if (settings_.skin <= 0.0) settings_.skin = 0.4 * all.min_radius();
+        settings_.sort_every = 0;
+        max_radius_ = all.max_radius();
+        ghost_reach_ = 2.0 * max_radius_ + 1.5 * settings_.skin;
+        total_particles_ = all.size();
+        const geometry::Box3 box = column_.bounding_box();
+        order_grid_ = dem::CellGrid(box.lo, box.hi, 2.0 * max_radius_ + settings_.skin);
+        walls_ = column_.walls().size();
+
+        // Every rank picks its own particles from the whole set; the ghosts come from their
+        // owners, as at every redistribution.
+        std::vector<ParticleRecord> owned;
+        for (std::size_t i = 0; i < all.size(); ++i)
+            if (decomposition_.owner_of(all.position[i]) == comm_.rank()) owned.push_back(record_of(all, i, Vec3::Zero()));
+        sort_by_cell(owned);
+        owned_ = owned.size();
+        std::vector<ParticleRecord> ghosts = exchange_ghosts(owned);
+        if (owned_ > 0) {
+            particles::ParticleSet local = particle_set(owned, ghosts);
+            solver_.emplace(std::move(local), species_, column_, settings_, law_, rolling_);
+        }
+        remember_reference();
+        check_count();
+    }
+
+    const Communicator& communicator() const { return comm_; }
+    const BlockDecomposition& decomposition() const { return decomposition_; }
+    /// This rank's particles: the first owned_count() of the local solver's (then its ghosts).
+    std::size_t owned_count() const { return owned_; }
+    std::size_t ghost_count() const { return solver_ ? solver_->particles().size() - owned_ : 0; }
+    std::size_t total_count() const { return total_particles_; }
+    std::uint64_t step_count() const { return steps_; }
+    std::uint64_t redistributions() const { return redistributions_; }
+    double skin() const { return settings_.skin; }
+    /// Contact histories that arrived for a partner not on the rank, since construction: the
+    /// ghost reach makes this 0 (a test and a run's report check it).
+    std::uint64_t stranded_histories() const { return stranded_histories_; }
+    /// Particles this rank sent to another rank's block, since construction.
+    std::uint64_t migrations() const { return migrations_; }
+    double ghost_reach() const { return ghost_reach_; }
+    /// The local solver (none on a rank that owns no particle).
+    const Solver* local_solver() const { return solver_ ? &*solver_ : nullptr; }
+
+    /// The largest owned count over the mean: 1 for a balanced decomposition (collective: every
+    /// rank calls it).
+    double load_imbalance() const {
+        const double most = comm_.max(static_cast<double>(owned_));
+        return most * comm_.size() / static_cast<double>(total_particles_);
+    }
+
+    /// Advances `steps` steps (each a DemSolver step, the ghosts refreshed after it).
+    void run(std::uint64_t steps) {
+        for (std::uint64_t s = 0; s < steps; ++s) step();
+    }
+
+    void step() {
+        std::string failure;
+        if (solver_) {
+            try {
+                solver_->step();
+            } catch (const run_error& e) {
+                failure = e.what();
+            }
+        }
+        ++steps_;
+        refresh_ghosts();
+        // One reduction says both whether a rank failed and whether a redistribution is due.
+        const double local = failure.empty() ? max_move2() : INFINITY;
+        const double worst = comm_.max(local);
+        if (worst == INFINITY)
+            throw run_error(failure.empty() ? fmt::format("another rank stopped at step {}", steps_)
+                                            : fmt::format("rank {}: {}", comm_.rank(), failure));
+        if (worst > 0.25 * settings_.skin * settings_.skin) redistribute();
+    }
+
+    /// Every rank's owned particles on rank 0, ordered by id (empty on the others).
+    std::vector<ParticleRecord> gather() const {
+        std::vector<ParticleRecord> mine;
+        if (solver_) {
+            const auto& p = solver_->particles();
+            for (std::size_t i = 0; i < owned_; ++i) mine.push_back(record_of(p, i, solver_->external_force(i)));
+        }
+        std::vector<ParticleRecord> all = comm_.gather_to_root(mine);
+        std::sort(all.begin(), all.end(), [](const ParticleRecord& a, const ParticleRecord& b) { return a.id < b.id; });
+        return all;
+    }
+
+    /// The history of the contact of owned particle `id` with particle `partner` on this rank, in
+    /// `id`'s orientation; nothing when `id` is not owned here or the pair is not in the list.
+    std::optional<HistoryRecord> contact_history(std::uint64_t id, std::uint64_t partner) const {
+        if (!solver_) return std::nullopt;
+        const auto& p = solver_->particles();
+        const auto& list = solver_->neighbor_list();
+        for (std::size_t i = 0; i < p.size(); ++i) {
+            for (std::uint32_t k = list.offsets[i]; k < list.offsets[i + 1]; ++k) {
+                const std::size_t j = list.partners[k];
+                if (p.id[i] == id && p.id[j] == partner && i < owned_) return to_record(list.history[k], false);
+                if (p.id[j] == id && p.id[i] == partner && j < owned_) return to_record(list.history[k], true);
+            }
+        }
+        return std::nullopt;
+    }
+
+private:
+    static ParticleRecord record_of(const particles::ParticleSet& p, std::size_t i, const Vec3& held) {
+        ParticleRecord r{};
+        for (int a = 0; a < 3; ++a) {
+            r.x[a] = p.position[i][a];
+            r.v[a] = p.velocity[i][a];
+            r.w[a] = p.angular_velocity[i][a];
+            r.f[a] = p.force[i][a];
+            r.t[a] = p.torque[i][a];
+            r.held[a] = held[a];
+        }
+        r.radius = p.radius[i];
+        r.mass = p.mass[i];
+        r.inverse_mass = p.inverse_mass[i];
+        r.inverse_inertia = p.inverse_inertia[i];
+        r.id = p.id[i];
+        r.species = p.species[i];
+        r.coordination_number = p.coordination_number[i];
+        return r;
+    }
+
+    static HistoryRecord to_record(const History& h, bool flip) {
+        History c = h;
+        if (flip) c.flip();
+        HistoryRecord r;
+        dem::RollingScalars rs{};
+        c.rolling.load(rs);
+        for (int a = 0; a < 3; ++a) r.shear[a] = c.shear[a];
+        r.rolling[0] = rs.hx;
+        r.rolling[1] = rs.hy;
+        r.rolling[2] = rs.hz;
+        return r;
+    }
+    static History from_record(const HistoryRecord& r, bool flip) {
+        History h;
+        h.shear = Vec3(r.shear[0], r.shear[1], r.shear[2]);
+        dem::RollingScalars rs{};
+        rs.hx = r.rolling[0];
+        rs.hy = r.rolling[1];
+        rs.hz = r.rolling[2];
+        h.rolling.store(rs);
+        if (flip) h.flip();
+        return h;
+    }
+    static bool is_zero(const HistoryRecord& r) {
+        for (int a = 0; a < 3; ++a)
+            if (r.shear[a] != 0.0 || r.rolling[a] != 0.0) return false;
+        return true;
+    }
+
+    /// Orders records by neighbour cell, then id (an order every rank count agrees on); returns
+    /// the order (old index of each new position).
+    std::vector<std::uint32_t> sort_by_cell(std::vector<ParticleRecord>& recs) const {
+        std::vector<std::pair<std::uint64_t, std::uint32_t>> key(recs.size());
+        for (std::size_t k = 0; k < recs.size(); ++k) {
+            const std::uint64_t cell = order_grid_.cell_of(Vec3(recs[k].x[0], recs[k].x[1], recs[k].x[2]));
+            key[k] = {cell, static_cast<std::uint32_t>(k)};
+        }
+        std::sort(key.begin(), key.end(), [&](const auto& a, const auto& b) {
+            return a.first != b.first ? a.first < b.first : recs[a.second].id < recs[b.second].id;
+        });
+        std::vector<std::uint32_t> order(recs.size());
+        std::vector<ParticleRecord> sorted(recs.size());
+        for (std::size_t k = 0; k < recs.size(); ++k) {
+            order[k] = key[k].second;
+            sorted[k] = recs[key[k].second];
+        }
+        recs.swap(sorted);
+        return order;
+    }
+
+    /// Which owned particle goes to which rank as a ghost: every rank whose block lies within the
+    /// ghost reach of its centre.
+    void plan_ghosts(const std::vector<ParticleRecord>& owned, std::vector<std::vector<ParticleRecord>>& send,
+                     std::vector<std::vector<std::uint32_t>>& local_index) const {
+        for (std::size_t i = 0; i < owned.size(); ++i) {
+            const Vec3 x(owned[i].x[0], owned[i].x[1], owned[i].x[2]);
+            for (int q = 0; q < comm_.size(); ++q) {
+                if (q == comm_.rank() || decomposition_.distance_to_block(x, q) >= ghost_reach_) continue;
+                send[static_cast<std::size_t>(q)].push_back(owned[i]);
+                local_index[static_cast<std::size_t>(q)].push_back(static_cast<std::uint32_t>(i));
+            }
+        }
+    }
+
+    /// Sends the ghost copies of the `owned` particles (in their final order, owned_ of them) and
+    /// returns this rank's ghosts, ordered by cell and id; sets the refresh lists: what this rank
+    /// sends each rank after a step (its owned particles' local indices), and where each
+    /// received ghost goes (owned_ + its place after the sort).
+    std::vector<ParticleRecord> exchange_ghosts(const std::vector<ParticleRecord>& owned) {
+        const std::size_t ranks = static_cast<std::size_t>(comm_.size());
+        std::vector<std::vector<ParticleRecord>> send(ranks);
+        ghost_send_.assign(ranks, {});
+        plan_ghosts(owned, send, ghost_send_);
+        std::vector<ParticleRecord> ghosts = comm_.all_to_all(send, &ghost_counts_);
+        const std::vector<std::uint32_t> order = sort_by_cell(ghosts);
+        ghost_recv_.assign(order.size(), 0);
+        for (std::size_t k = 0; k < order.size(); ++k)
+            ghost_recv_[order[k]] = static_cast<std::uint32_t>(owned_ + k);
+        return ghosts;
+    }
+
+    particles::ParticleSet particle_set(const std::vector<ParticleRecord>& owned,
+                                        const std::vector<ParticleRecord>& ghosts) {
+        particles::ParticleSet p;
+        p.reserve(owned.size() + ghosts.size());
+        held_.clear();
+        auto put = [&](const ParticleRecord& r) {
+            p.position.emplace_back(r.x[0], r.x[1], r.x[2]);
+            p.velocity.emplace_back(r.v[0], r.v[1], r.v[2]);
+            p.angular_velocity.emplace_back(r.w[0], r.w[1], r.w[2]);
+            p.force.emplace_back(r.f[0], r.f[1], r.f[2]);
+            p.torque.emplace_back(r.t[0], r.t[1], r.t[2]);
+            p.radius.push_back(r.radius);
+            p.mass.push_back(r.mass);
+            p.inverse_mass.push_back(r.inverse_mass);
+            p.inverse_inertia.push_back(r.inverse_inertia);
+            p.species.push_back(r.species);
+            p.id.push_back(r.id);
+            p.coordination_number.push_back(r.coordination_number);
+            held_.emplace_back(r.held[0], r.held[1], r.held[2]);
+        };
+        for (const auto& r : owned) put(r);
+        for (const auto& r : ghosts) put(r);
+        return p;
+    }
+
+    /// Overwrites every ghost's state with its owner's.
+    void refresh_ghosts() {
+        std::vector<std::vector<GhostState>> send(static_cast<std::size_t>(comm_.size()));
+        for (std::size_t q = 0; q < send.size(); ++q) {
+            send[q].reserve(ghost_send_[q].size());
+            for (std::uint32_t i : ghost_send_[q]) send[q].push_back(ghost_state(i));
+        }
+        const std::vector<GhostState> got = comm_.all_to_all_known(send, ghost_counts_);
+        if (!solver_) return;
+        auto& p = solver_->particles();
+        for (std::size_t k = 0; k < got.size(); ++k) {
+            const std::size_t i = ghost_recv_[k];
+            const GhostState& s = got[k];
+            p.position[i] = Vec3(s.x[0], s.x[1], s.x[2]);
+            p.velocity[i] = Vec3(s.v[0], s.v[1], s.v[2]);
+            p.angular_velocity[i] = Vec3(s.w[0], s.w[1], s.w[2]);
+            p.force[i] = Vec3(s.f[0], s.f[1], s.f[2]);
+            p.torque[i] = Vec3(s.t[0], s.t[1], s.t[2]);
+        }
+    }
+    GhostState ghost_state(std::size_t i) const {
+        const auto& p = solver_->particles();
+        GhostState s{};
+        for (int a = 0; a < 3; ++a) {
+            s.x[a] = p.position[i][a];
+            s.v[a] = p.velocity[i][a];
+            s.w[a] = p.angular_velocity[i][a];
+            s.f[a] = p.force[i][a];
+            s.t[a] = p.torque[i][a];
+        }
+        return s;
+    }
+
+    double max_move2() const {
+        double m = 0.0;
+        if (!solver_) return m;
+        const auto& x = solver_->particles().position;
+        for (std::size_t i = 0; i < owned_; ++i) m = std::max(m, (x[i] - reference_[i]).squaredNorm());
+        return m;
+    }
+    void remember_reference() {
+        reference_.clear();
+        if (solver_) reference_.assign(solver_->particles().position.begin(), solver_->particles().position.begin() + owned_);
+    }
+    void check_count() {
+        const std::uint64_t n = comm_.sum_ordered(static_cast<std::uint64_t>(owned_));
+        if (n != total_particles_)
+            throw run_error(fmt::format("the ranks own {} particles after step {}, not the {} of the bed: a particle "
+                                        "was lost or doubled in migration",
+                                        n, steps_, total_particles_));
+    }
+
+    /// Migration and new ghosts (see the head of this file).
+    void redistribute() {
+        const std::size_t ranks = static_cast<std::size_t>(comm_.size());
+        std::vector<std::vector<ParticleRecord>> move(ranks);
+        std::vector<std::vector<HistoryRecord>> move_walls(ranks);
+        std::vector<std::vector<PairRecord>> move_pairs(ranks);
+        if (solver_) {
+            const auto& p = solver_->particles();
+            const auto& list = solver_->neighbor_list();
+            const auto& wall_history = solver_->wall_history();
+            std::vector<int> dest(owned_);
+            for (std::size_t i = 0; i < owned_; ++i) {
+                dest[i] = decomposition_.owner_of(p.position[i]);
+                migrations_ += dest[i] != comm_.rank();
+                const auto q = static_cast<std::size_t>(dest[i]);
+                move[q].push_back(record_of(p, i, solver_->external_force(i)));
+                for (std::size_t w = 0; w < walls_; ++w) move_walls[q].push_back(to_record(wall_history[i * walls_ + w], false));
+            }
+            // Each owned particle's contact histories go with it, in its orientation.
+            for (std::size_t i = 0; i < p.size(); ++i) {
+                for (std::uint32_t k = list.offsets[i]; k < list.offsets[i + 1]; ++k) {
+                    const std::size_t j = list.partners[k];
+                    if (i < owned_) {
+                        const HistoryRecord h = to_record(list.history[k], false);
+                        if (!is_zero(h)) move_pairs[static_cast<std::size_t>(dest[i])].push_back({p.id[i], p.id[j], h});
+                    }
+                    if (j < owned_) {
+                        const HistoryRecord h = to_record(list.history[k], true);
+                        if (!is_zero(h)) move_pairs[static_cast<std::size_t>(dest[j])].push_back({p.id[j], p.id[i], h});
+                    }
+                }
+            }
+        }
+        std::vector<ParticleRecord> owned = comm_.all_to_all(move);
+        const std::vector<HistoryRecord> walls_in = comm_.all_to_all(move_walls);
+        const std::vector<PairRecord> pairs_in = comm_.all_to_all(move_pairs);
+        const std::vector<std::uint32_t> owned_order = sort_by_cell(owned);
+
+        owned_ = owned.size();
+        const std::vector<ParticleRecord> ghosts = exchange_ghosts(owned);
+        ++redistributions_;
+        if (owned_ == 0)
+            solver_.reset();
+        else
+            install(owned, ghosts, owned_order, walls_in, pairs_in);
+        remember_reference();
+        check_count();
+    }
+
+    /// Puts the redistributed particles and their histories into the local solver (building one
+    /// on a rank that owned none) and rebuilds its list, carrying the histories over.
+    void install(const std::vector<ParticleRecord>& owned, const std::vector<ParticleRecord>& ghosts,
+                 const std::vector<std::uint32_t>& owned_order, const std::vector<HistoryRecord>& walls_in,
+                 const std::vector<PairRecord>& pairs_in) {
+        particles::ParticleSet p = particle_set(owned, ghosts);
+        const std::size_t n = p.size();
+        // id -> local index, for the pair records.
+        std::vector<std::pair<std::uint64_t, std::uint32_t>> index(n);
+        for (std::size_t i = 0; i < n; ++i) index[i] = {p.id[i], static_cast<std::uint32_t>(i)};
+        std::sort(index.begin(), index.end());
+        auto local_of = [&](std::uint64_t id) -> std::int64_t {
+            const auto it = std::lower_bound(index.begin(), index.end(), std::pair<std::uint64_t, std::uint32_t>{id, 0});
+            return it != index.end() && it->first == id ? static_cast<std::int64_t>(it->second) : -1;
+        };
+        // The histories as a list of their own in the new order: row a, partner b > a. A pair of
+        // two owned particles takes the record of the row's particle; a pair with a ghost the
+        // owned particle's.
+        struct Entry {
+            std::uint32_t row, partner;
+            History h;
+        };
+        std::vector<Entry> entries;
+        for (const PairRecord& r : pairs_in) {
+            const std::int64_t a = local_of(r.owner), b = local_of(r.partner);
+            if (a < 0) throw run_error("a contact history arrived without its particle");
+            if (b < 0) {
+                ++stranded_histories_;  // the bound in this file's head says this cannot happen
+                continue;
+            }
+            if (a < b)
+                entries.push_back({static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b), from_record(r.history, false)});
+            else if (static_cast<std::size_t>(b) >= owned_)
+                entries.push_back({static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(a), from_record(r.history, true)});
+        }
+        std::sort(entries.begin(), entries.end(),
+                  [](const Entry& x, const Entry& y) { return x.row != y.row ? x.row < y.row : x.partner < y.partner; });
+        std::vector<std::uint32_t> offsets(n + 1, 0);
+        for (const Entry& e : entries) ++offsets[e.row + 1];
+        for (std::size_t i = 0; i < n; ++i) offsets[i + 1] += offsets[i];
+        LargePageVector<std::uint32_t> partners(entries.size());
+        LargePageVector<History> history(entries.size());
+        for (std::size_t k = 0; k < entries.size(); ++k) {
+            partners[k] = entries[k].partner;
+            history[k] = entries[k].h;
+        }
+        LargePageVector<History> wall_history(n * walls_);
+        for (std::size_t k = 0; k < owned_order.size(); ++k)
+            for (std::size_t w = 0; w < walls_; ++w)
+                wall_history[k * walls_ + w] = from_record(walls_in[owned_order[k] * walls_ + w], false);
+        std::vector<Vec3> held = held_;
+        std::vector<Vec3> positions = p.position;
+
+        if (!solver_) solver_.emplace(p, species_, column_, settings_, law_, rolling_);
+        solver_->visit_state([&](const std::string& name, auto& field) {
+            using F = std::decay_t<decltype(field)>;
+            if (name == "particles/fluid_force") {
+                if constexpr (std::is_same_v<F, std::vector<Vec3>>) field = held;
+            } else if (name.rfind("particles/", 0) == 0) {
+                p.for_each_field([&](const char* own, auto& src) {
+                    if constexpr (std::is_same_v<std::decay_t<decltype(src)>, F>)
+                        if (name.compare(10, std::string::npos, own) == 0) field = src;
+                });
+            } else if (name == "steps") {
+                if constexpr (std::is_same_v<F, std::uint64_t>) field = steps_;
+            } else if (name == "list/offsets") {
+                if constexpr (std::is_same_v<F, std::vector<std::uint32_t>>) field = offsets;
+            } else if (name == "list/partners") {
+                if constexpr (std::is_same_v<F, LargePageVector<std::uint32_t>>) field = partners;
+            } else if (name == "list/history") {
+                if constexpr (std::is_same_v<F, LargePageVector<History>>) field = history;
+            } else if (name == "wall_history") {
+                if constexpr (std::is_same_v<F, LargePageVector<History>>) field = wall_history;
+            } else if (name == "reference_position") {
+                if constexpr (std::is_same_v<F, std::vector<Vec3>>) field = positions;
+            } else if (name == "wall_mask") {
+                if constexpr (std::is_same_v<F, std::vector<std::uint32_t>>) field.assign(n, 0u);
+            }
+        });
+        solver_->after_restore();
+        solver_->rebuild_list();
+    }
+
+    Communicator comm_;
+    BlockDecomposition decomposition_;
+    Species species_;
+    geometry::Column column_;
+    dem::DemSettings settings_;
+    Law law_;
+    Rolling rolling_;
+    std::optional<Solver> solver_;
+    std::size_t owned_ = 0, walls_ = 0;
+    std::uint64_t total_particles_ = 0, steps_ = 0, redistributions_ = 0, stranded_histories_ = 0,
+                  migrations_ = 0;
+    double max_radius_ = 0.0, ghost_reach_ = 0.0;
+    dem::CellGrid order_grid_;
+    std::vector<Vec3> reference_, held_;
+    std::vector<std::vector<std::uint32_t>> ghost_send_;
+    std::vector<std::uint32_t> ghost_recv_;
+    std::vector<int> ghost_counts_;  // ghosts from each rank since the last redistribution
+};
+
+}  // namespace grainflow::parallel

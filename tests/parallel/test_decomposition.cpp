@@ -1,0 +1,92 @@
+// The block decomposition shared by the grid and the particles of an MPI run: its blocks, the
+// owner of a point, the distance to a block, and the messages for a decomposition that cannot
+// work. Pure arithmetic: these run without MPI.
+#include <catch2/catch.hpp>
+#include <grainflow/parallel/decomposition.hpp>
+#include <string>
+
+using namespace grainflow;
+using parallel::BlockDecomposition;
+
+namespace {
+// The paper's column on the study's medium grid: 37 x 39 x 105 cells over 0.14 x 0.14 x 0.45 m.
+BlockDecomposition paper_grid(parallel::RankGrid ranks, int rank_count, double min_thickness = 0.005) {
+    return {ranks, {37, 39, 105}, Vec3(-0.07, -0.07, 0.0), Vec3(0.07, 0.07, 0.45), rank_count, min_thickness};
+}
+std::string message_of(auto&& f) {
+    try {
+        f();
+    } catch (const grainflow::error& e) {
+        return e.what();
+    }
+    return "no error";
+}
+}  // namespace
+
+TEST_CASE("the decomposition option parses NX,NY,NZ and names what is wrong with bad text", "[parallel]") {
+    CHECK(parallel::parse_decomposition("1,1,2") == parallel::RankGrid{1, 1, 2});
+    CHECK(parallel::parse_decomposition("2,3,4") == parallel::RankGrid{2, 3, 4});
+    for (const char* bad : {"1,1", "1,1,2,1", "0,1,2", "1,x,2", "", "1,,2", "-1,1,1", "1,1,2 "}) {
+        const std::string m = message_of([&] { parallel::parse_decomposition(bad); });
+        INFO(bad << ": " << m);
+        CHECK(m.find("--decomposition") != std::string::npos);
+        CHECK(m.find("NX,NY,NZ") != std::string::npos);
+    }
+}
+
+TEST_CASE("blocks cut the cells on cell faces, evenly to a cell, and every cell has one block", "[parallel]") {
+    const auto d = paper_grid({1, 2, 3}, 6);
+    CHECK(d.rank_count() == 6);
+    // 105 cells in z over 3 ranks: 35 each; 39 in y over 2: 19 and 20.
+    CHECK(d.cell_begin(0) == std::array<int, 3>{0, 0, 0});
+    CHECK(d.cell_end(0) == std::array<int, 3>{37, 19, 35});
+    CHECK(d.cell_begin(5) == std::array<int, 3>{0, 19, 70});
+    CHECK(d.cell_end(5) == std::array<int, 3>{37, 39, 105});
+    int cells = 0;
+    for (int r = 0; r < 6; ++r) {
+        const auto b = d.cell_begin(r), e = d.cell_end(r);
+        cells += (e[0] - b[0]) * (e[1] - b[1]) * (e[2] - b[2]);
+        CHECK(d.rank_at(d.coordinates(r)) == r);
+    }
+    CHECK(cells == 37 * 39 * 105);
+}
+
+TEST_CASE("a point belongs to the block of its cell, and a point outside the box to the nearest block", "[parallel]") {
+    const auto d = paper_grid({1, 1, 2}, 2);
+    const double h = 0.45 / 105;  // cell height; the cut lies at cell 52 (z = 52 h)
+    CHECK(d.owner_of(Vec3(0, 0, 52 * h - 1e-9)) == 0);
+    CHECK(d.owner_of(Vec3(0, 0, 52 * h + 1e-9)) == 1);
+    CHECK(d.owner_of(Vec3(0, 0, -0.01)) == 0);   // below the floor: the lowest block
+    CHECK(d.owner_of(Vec3(0.2, 0, 0.5)) == 1);   // beyond the side and the lid
+    // The distance to a block: 0 inside, the gap to the cut face outside, none beyond the box's
+    // edge (the edge blocks reach out to infinity).
+    CHECK(d.distance_to_block(Vec3(0, 0, 0.1), 0) == 0.0);
+    CHECK(d.distance_to_block(Vec3(0, 0, 52 * h + 0.003), 0) == Approx(0.003).epsilon(1e-9));
+    CHECK(d.distance_to_block(Vec3(0.5, -0.5, 52 * h - 0.002), 1) == Approx(0.002).epsilon(1e-9));
+    CHECK(d.distance_to_block(Vec3(0, 0, 1.0), 1) == 0.0);
+    // Every point has exactly one owner whose block distance is 0.
+    for (double z = -0.01; z < 0.46; z += 0.0037) {
+        const Vec3 x(0.01, -0.02, z);
+        const int owner = d.owner_of(x);
+        CHECK(d.distance_to_block(x, owner) == 0.0);
+    }
+}
+
+TEST_CASE("a decomposition that cannot work is refused with the values and the fix", "[parallel][input]") {
+    const std::string product = message_of([] { paper_grid({1, 1, 2}, 3); });
+    INFO(product);
+    CHECK(product.find("makes 2 blocks, but the run has 3 ranks") != std::string::npos);
+    CHECK(product.find("1,1,3") != std::string::npos);
+    // 105 cells over 60 ranks: blocks of 1 cell.
+    const std::string thin_cells = message_of([] { paper_grid({1, 1, 60}, 60, 1e-4); });
+    INFO(thin_cells);
+    CHECK(thin_cells.find("blocks of 1 cells") != std::string::npos);
+    CHECK(thin_cells.find("at least 2 cells") != std::string::npos);
+    CHECK(thin_cells.find("at most 52 ranks along z") != std::string::npos);
+    // Blocks of 10 cells (0.043 m) against a 0.05 m cut-off plus skin.
+    const std::string thin_length = message_of([] { paper_grid({1, 1, 10}, 10, 0.05); });
+    INFO(thin_length);
+    CHECK(thin_length.find("0.05 m (the contact cut-off plus the skin)") != std::string::npos);
+    CHECK(thin_length.find("at most 8 ranks along z") != std::string::npos);
+    CHECK(message_of([] { paper_grid({1, 1, 8}, 8, 0.05); }) == "no error");
+}
