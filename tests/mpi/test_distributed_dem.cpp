@@ -5,7 +5,11 @@
 #include "../dem/dem_test_util.hpp"
 #include <catch2/catch.hpp>
 #include <grainflow/core/random.hpp>
+#include <grainflow/parallel/checkpoint.hpp>
 #include <grainflow/parallel/distributed_dem.hpp>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <algorithm>
 #include <cmath>
 
@@ -247,4 +251,61 @@ TEST_CASE("a contact between beads on two ranks is evaluated on both, each keepi
         CHECK(dist.decomposition().owner_of(ref.particles().position[0]) !=
               dist.decomposition().owner_of(ref.particles().position[1]));
     }
+}
+
+TEST_CASE("a run restored from its checkpoint continues bit for bit, on the rank count that wrote it", "[mpi][dem][restart]") {
+    const auto column = geometry::Column::box(0.03, 0.02, 0.06);
+    const auto all = loose_bed(column, 600, 11);
+    const auto species = glass_species(0.9, 0.3, 0.05);
+    const auto s = settings(2e-6, gravity_vector());
+    const auto blocks = slabs_for(column, {1, 1, world.size()}, {9, 6, 20}, 3.2e-3);
+    const auto dir = std::filesystem::temp_directory_path() / fmt::format("grainflow_mpi_restart_{}", world.size());
+    if (world.rank() == 0) std::filesystem::remove_all(dir);
+    world.barrier();
+
+    parallel::DistributedDem<> straight(world, blocks, all, species, column, s);
+    straight.run(700);
+    parallel::write_checkpoint(dir, straight);
+    straight.run(300);
+    parallel::write_checkpoint(dir, straight);  // replaces the first: one step's files remain
+    straight.run(1000);
+
+    parallel::DistributedDem<> continued(world, blocks, all, species, column, s);
+    parallel::read_checkpoint(dir, continued);
+    CHECK(continued.step_count() == 1000);
+    continued.run(1000);
+    const auto a = straight.gather(), b = continued.gather();
+    double same = 1.0;
+    if (world.rank() == 0) {
+        same = a.size() == b.size() && a.size() == all.size();
+        for (std::size_t k = 0; same && k < a.size(); ++k)
+            same = std::memcmp(a[k].x, b[k].x, sizeof a[k].x) == 0 && std::memcmp(a[k].v, b[k].v, sizeof a[k].v) == 0 &&
+                   std::memcmp(a[k].w, b[k].w, sizeof a[k].w) == 0 && std::memcmp(a[k].f, b[k].f, sizeof a[k].f) == 0;
+    }
+    INFO("ranks " << world.size() << ", redistributions " << straight.redistributions());
+    CHECK(from_root(same) == 1.0);
+    CHECK(straight.redistributions() == continued.redistributions());
+    int files = 0;
+    for (const auto& e : std::filesystem::directory_iterator(dir)) files += e.path().extension() == ".h5";
+    CHECK(files == world.size());
+
+    // The index of another rank count is refused on every rank, naming both counts.
+    world.barrier();
+    if (world.rank() == 0) {
+        std::ofstream index(dir / "checkpoint_index.txt");
+        index << parallel::distributed_checkpoint_format << "\nranks " << world.size() + 1 << "\nstep 1000\n";
+    }
+    world.barrier();
+    parallel::DistributedDem<> other(world, blocks, all, species, column, s);
+    std::string message;
+    try {
+        parallel::read_checkpoint(dir, other);
+    } catch (const grainflow::error& e) {
+        message = e.what();
+    }
+    INFO(message);
+    CHECK(message.find(fmt::format("written by {} ranks, and this run has {}", world.size() + 1, world.size())) !=
+          std::string::npos);
+    world.barrier();
+    if (world.rank() == 0) std::filesystem::remove_all(dir);
 }

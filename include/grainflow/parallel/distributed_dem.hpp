@@ -184,6 +184,68 @@ public:
         return std::nullopt;
     }
 
+    /// Restart state of this rank (written one file per rank, parallel/checkpoint.hpp): the rank
+    /// count and rank, the step and the counters, the owned count, the refresh lists, the
+    /// positions of the last redistribution, and the local solver's own state (its particles in
+    /// their order, with the ghosts, its list and histories). Restored on the same rank count,
+    /// a run continues bit for bit: nothing is redistributed that the straight run did not.
+    template <class V>
+    void visit_state(V&& v) {
+        std::int32_t ranks = comm_.size(), rank = comm_.rank();
+        v("mpi/ranks", ranks);
+        v("mpi/rank", rank);
+        checkpoint_ranks_ = ranks;
+        checkpoint_rank_ = rank;
+        v("mpi/steps", steps_);
+        v("mpi/redistributions", redistributions_);
+        v("mpi/migrations", migrations_);
+        v("mpi/stranded_histories", stranded_histories_);
+        std::uint64_t owned = owned_;
+        v("mpi/owned", owned);
+        owned_ = static_cast<std::size_t>(owned);
+        v("mpi/reference_position", reference_);
+        v("mpi/ghost_send", ghost_send_);
+        v("mpi/ghost_recv", ghost_recv_);
+        v("mpi/ghost_counts", ghost_counts_);
+        std::uint8_t has_solver = solver_ ? 1 : 0;
+        v("mpi/has_solver", has_solver);
+        if (!has_solver) solver_.reset();
+        if (has_solver && !solver_) {
+            // A rank that owns particles at the checkpoint but not at the start: a solver of one
+            // placeholder bead, whose state the visit below replaces.
+            particles::ParticleSet one;
+            one.add(Vec3(0.0, 0.0, 0.5 * column_.height()), max_radius_, 2500.0, 0);
+            solver_.emplace(std::move(one), species_, column_, settings_, law_, rolling_);
+        }
+        if (solver_)
+            solver_->visit_state([&](const auto& name, auto& field) { v(std::string("local/") + std::string(name), field); });
+    }
+
+    /// After visit_state restored the state: refuses a checkpoint of another rank count or rank,
+    /// re-derives the local solver's state and checks the particle count (collective).
+    void after_restore() {
+        std::string problem;
+        if (checkpoint_ranks_ != comm_.size() || checkpoint_rank_ != comm_.rank())
+            problem = fmt::format("the checkpoint was written by rank {} of {} ranks and is read by rank {} of {}: "
+                                  "restart it with mpirun -np {} (another rank count is not supported)",
+                                  checkpoint_rank_, checkpoint_ranks_, comm_.rank(), comm_.size(), checkpoint_ranks_);
+        else if (ghost_send_.size() != static_cast<std::size_t>(comm_.size()) ||
+                 ghost_counts_.size() != static_cast<std::size_t>(comm_.size()) ||
+                 (solver_ && (reference_.size() != owned_ || solver_->particles().size() < owned_ + ghost_recv_.size())))
+            problem = "the restored MPI state is inconsistent (refresh lists and particles do not fit together): the "
+                      "checkpoint is damaged or of another bed";
+        if (problem.empty() && solver_) {
+            try {
+                solver_->after_restore();
+            } catch (const error& e) {
+                problem = e.what();
+            }
+        }
+        if (comm_.any(!problem.empty()))
+            throw error(problem.empty() ? std::string("another rank could not restore its checkpoint") : problem);
+        check_count();
+    }
+
 private:
     static ParticleRecord record_of(const particles::ParticleSet& p, std::size_t i, const Vec3& held) {
         ParticleRecord r{};
@@ -512,6 +574,7 @@ private:
     std::vector<std::vector<std::uint32_t>> ghost_send_;
     std::vector<std::uint32_t> ghost_recv_;
     std::vector<int> ghost_counts_;  // ghosts from each rank since the last redistribution
+    std::int32_t checkpoint_ranks_ = 0, checkpoint_rank_ = 0;  // as a restored checkpoint says
 };
 
 }  // namespace grainflow::parallel
