@@ -1,5 +1,8 @@
 # Every bench/*.cpp is a benchmark program of the same name; benchmarks are never ctests.
 file(GLOB _programs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(NOT GRAINFLOW_MPI)
+  list(FILTER _programs EXCLUDE REGEX "_mpi\\.cpp$")  # the MPI benchmarks need -DGRAINFLOW_MPI=ON
+endif()
 foreach(src IN LISTS _programs)
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
@@ -12,4 +15,7 @@ if(TARGET grainflow_bed_program)
   target_link_libraries(bench_dem PRIVATE grainflow_bed_program)
 else()
   message(FATAL_ERROR "the benchmarks need the example programs: configure with GRAINFLOW_BUILD_EXAMPLES=ON or GRAINFLOW_BUILD_BENCH=OFF")
+endif()
+if(TARGET bench_dem_mpi)
+  target_link_libraries(bench_dem_mpi PRIVATE grainflow::mpi grainflow_bed_program)
 endif()

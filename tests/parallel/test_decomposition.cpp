@@ -3,7 +3,9 @@
 // work. Pure arithmetic: these run without MPI.
 #include <catch2/catch.hpp>
 #include <grainflow/parallel/decomposition.hpp>
+#include <cmath>
 #include <string>
+#include <vector>
 
 using namespace grainflow;
 using parallel::BlockDecomposition;
@@ -89,4 +91,23 @@ TEST_CASE("a decomposition that cannot work is refused with the values and the f
     CHECK(thin_length.find("0.05 m (the contact cut-off plus the skin)") != std::string::npos);
     CHECK(thin_length.find("at most 8 ranks along z") != std::string::npos);
     CHECK(message_of([] { paper_grid({1, 1, 8}, 8, 0.05); }) == "no error");
+}
+
+TEST_CASE("balanced slabs share a bed in a tall column evenly and stay thick enough", "[parallel]") {
+    // 4000 particles in the lowest 0.1 m of the 0.45 m column, densest at the bottom.
+    std::vector<Vec3> bed;
+    for (int i = 0; i < 4000; ++i) bed.emplace_back(0.0, 0.0, 0.1 * std::sqrt((i + 0.5) / 4000.0));
+    for (int ranks : {2, 3, 4}) {
+        auto d = paper_grid({1, 1, ranks}, ranks, 0.0086);  // 0.0086 m: 3 cells of 0.45 / 105 m
+        std::vector<int> even(ranks, 0), balanced(ranks, 0);
+        for (const Vec3& x : bed) ++even[d.owner_of(x)];
+        d.balance(bed);
+        for (const Vec3& x : bed) ++balanced[d.owner_of(x)];
+        INFO(ranks << " ranks: even cuts put " << even[0] << " in the lowest slab, balanced " << balanced[0]);
+        CHECK(even[0] == 4000);  // the even cut at 0.45 / ranks lies above the whole bed
+        // Within one cell layer's particles of the even share (a layer of 0.0043 m holds < 200 here).
+        for (int c = 0; c < ranks; ++c) CHECK(std::abs(balanced[c] - 4000 / ranks) < 200);
+        for (int c = 0; c < ranks; ++c) CHECK(d.cell_end(c)[2] - d.cell_begin(c)[2] >= 3);
+        CHECK(d.cell_end(ranks - 1)[2] == 105);
+    }
 }

@@ -26,6 +26,7 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <type_traits>
 #include <vector>
 #ifdef _OPENMP
 #include <omp.h>
@@ -195,16 +196,30 @@ public:
     /// at the end. `follow` is called with the order of every re-sort in the run.
     template <ReorderFollower Follow = NoFollower>
     void run(std::uint64_t steps, Follow follow = {}) {
-        if (steps == 0) return;
+        run_with(steps, follow, [](const DriftOutcome&) { return false; });
+    }
+
+    /// run() with `after_drift(outcome)` called in every step after the drift with what the
+    /// drift found (the largest move since the last list build, whether a particle was lost;
+    /// with `check_particles` off the run does not stop for a lost one), before the list check
+    /// and the force evaluation: it may change the particles' positions and velocities, as the
+    /// MPI decomposition sets its ghosts to their owners'. When it returns true, the run ends
+    /// after that step. Returns the steps taken.
+    template <ReorderFollower Follow, class AfterDrift>
+        requires std::is_invocable_r_v<bool, AfterDrift&, const DriftOutcome&>
+    std::uint64_t run_with(std::uint64_t steps, Follow follow, AfterDrift after_drift) {
+        if (steps == 0) return 0;
         loads_.fetch(p_.force, p_.torque, threads_);
-        kick_drift<false>(follow);
+        bool stop = kick_drift<false>(follow, after_drift);
         finish_step();
-        for (std::uint64_t s = 1; s < steps; ++s) {
-            kick_drift<true>(follow);
+        std::uint64_t done = 1;
+        for (; done < steps && !stop; ++done) {
+            stop = kick_drift<true>(follow, after_drift);
             finish_step();
         }
         closing_kick();
         loads_.publish(p_.force, p_.torque, threads_);
+        return done;
     }
 
     /// Recomputes forces and torques at the current state (after the caller changed velocities,
@@ -328,14 +343,16 @@ private:
 
     /// The opening half-kick and the drift of a step, with the previous step's closing
     /// half-kick first when `ClosePrevious`; then the rebuild test on the largest move.
-    template <bool ClosePrevious, class Follow>
-    void kick_drift(Follow& follow) {
+    template <bool ClosePrevious, class Follow, class AfterDrift>
+    bool kick_drift(Follow& follow, AfterDrift& after_drift) {
         const auto t0 = std::chrono::steady_clock::now();
         const DriftOutcome d =
             dem::kick_drift<ClosePrevious>(verlet_arrays(), settings_.time_step, settings_.gravity, column_, threads_);
         if (d.lost && settings_.check_particles) report_bad_particle();
         timings_.integrate += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const bool stop = after_drift(d);
         if (search_.rebuild_due(d.max_move2)) rebuild(follow);
+        return stop;
     }
 
     /// The forces at the new positions; the step's clock advances.

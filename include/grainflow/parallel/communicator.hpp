@@ -5,7 +5,9 @@
 // Needs MPI (configure with -DGRAINFLOW_MPI=ON, link grainflow::mpi).
 #include <grainflow/core/error.hpp>
 #include <mpi.h>
+#include <algorithm>
 #include <climits>
+#include <cstdio>
 #include <cstring>
 #include <numeric>
 #include <type_traits>
@@ -74,44 +76,57 @@ public:
         return out;
     }
 
-    /// Sends send[q] to rank q, for every q; returns what every rank sent this one,
-    /// concatenated in the senders' rank order (each sender's records in its order). With
-    /// `counts_from`, the record count from each rank is written there.
+    /// Sends send[q] to rank q, for every q (this rank's own entry is not sent: keep those
+    /// records yourself); puts what every other rank sent this one into `out`, concatenated in
+    /// the senders' rank order (each sender's records in its order). With `counts_from`, the
+    /// record count from each rank is written there. `out` and the message buffers keep their
+    /// memory from call to call: a run's exchanges allocate nothing once they have grown.
     template <class T>
-    std::vector<T> all_to_all(const std::vector<std::vector<T>>& send, std::vector<int>* counts_from = nullptr) const {
+    void all_to_all(const std::vector<std::vector<T>>& send, std::vector<T>& out,
+                    std::vector<int>* counts_from = nullptr) const {
         static_assert(std::is_trivially_copyable_v<T>);
-        std::vector<int> send_counts(size_), recv_counts(size_);
-        for (int q = 0; q < size_; ++q) send_counts[q] = byte_count(send[q].size() * sizeof(T)) / static_cast<int>(sizeof(T));
-        MPI_Alltoall(send_counts.data(), 1, MPI_INT, recv_counts.data(), 1, MPI_INT, comm_);
-        if (counts_from) *counts_from = recv_counts;
-        return all_to_all_known(send, recv_counts);
+        counts_.resize(2 * static_cast<std::size_t>(size_));
+        int* send_counts = counts_.data();
+        int* recv_counts = counts_.data() + size_;
+        for (int q = 0; q < size_; ++q)
+            send_counts[q] = q == rank_ ? 0 : byte_count(send[q].size() * sizeof(T)) / static_cast<int>(sizeof(T));
+        MPI_Alltoall(send_counts, 1, MPI_INT, recv_counts, 1, MPI_INT, comm_);
+        std::vector<int> from(recv_counts, recv_counts + size_);
+        if (counts_from) *counts_from = from;
+        all_to_all_known(send, from, out);
     }
 
     /// all_to_all when this rank knows how many records each rank sends it (`counts_from`, as
     /// the last exchange of the same lists returned): one collective instead of two.
     template <class T>
-    std::vector<T> all_to_all_known(const std::vector<std::vector<T>>& send, const std::vector<int>& counts_from) const {
+    void all_to_all_known(const std::vector<std::vector<T>>& send, const std::vector<int>& counts_from,
+                          std::vector<T>& out) const {
         static_assert(std::is_trivially_copyable_v<T>);
         if (send.size() != static_cast<std::size_t>(size_) || counts_from.size() != static_cast<std::size_t>(size_))
             throw error("all_to_all needs one send buffer and one count per rank");
-        std::vector<int> send_bytes(size_), recv_bytes(size_), send_at(size_, 0), recv_at(size_, 0);
+        const std::size_t n = static_cast<std::size_t>(size_);
+        layout_.resize(4 * n);
+        int* send_bytes = layout_.data();
+        int* recv_bytes = send_bytes + n;
+        int* send_at = recv_bytes + n;
+        int* recv_at = send_at + n;
         std::size_t total_send = 0, total_recv = 0;
         for (int q = 0; q < size_; ++q) {
-            send_bytes[q] = byte_count(send[q].size() * sizeof(T));
-            recv_bytes[q] = byte_count(static_cast<std::size_t>(counts_from[q]) * sizeof(T));
+            const std::size_t sent = q == rank_ ? 0 : send[q].size();
+            const std::size_t received = q == rank_ ? 0 : static_cast<std::size_t>(counts_from[q]);
+            send_bytes[q] = byte_count(sent * sizeof(T));
+            recv_bytes[q] = byte_count(received * sizeof(T));
             send_at[q] = byte_count(total_send);
             recv_at[q] = byte_count(total_recv);
             total_send += static_cast<std::size_t>(send_bytes[q]);
             total_recv += static_cast<std::size_t>(recv_bytes[q]);
         }
-        std::vector<unsigned char> packed(total_send), out_bytes(total_recv);
+        packed_.resize(total_send);
         for (int q = 0; q < size_; ++q)
-            if (!send[q].empty()) std::memcpy(packed.data() + send_at[q], send[q].data(), send[q].size() * sizeof(T));
-        MPI_Alltoallv(packed.data(), send_bytes.data(), send_at.data(), MPI_BYTE, out_bytes.data(), recv_bytes.data(),
-                      recv_at.data(), MPI_BYTE, comm_);
-        std::vector<T> out(total_recv / sizeof(T));
-        if (!out.empty()) std::memcpy(out.data(), out_bytes.data(), total_recv);
-        return out;
+            if (send_bytes[q] > 0) std::memcpy(packed_.data() + send_at[q], send[q].data(), static_cast<std::size_t>(send_bytes[q]));
+        out.resize(total_recv / sizeof(T));
+        MPI_Alltoallv(packed_.data(), send_bytes, send_at, MPI_BYTE, static_cast<void*>(out.data()), recv_bytes, recv_at,
+                      MPI_BYTE, comm_);
     }
 
     /// Every rank's records on rank 0, concatenated in rank order (empty on the others).
@@ -141,6 +156,38 @@ private:
 
     MPI_Comm comm_;
     int rank_ = 0, size_ = 1;
+    // Message scratch, kept between exchanges (the run's buffers are its own, not shared).
+    mutable std::vector<int> counts_, layout_;
+    mutable std::vector<unsigned char> packed_;
 };
+
+/// Runs a program's body on every rank and returns its exit code, the same on every rank: 0,
+/// or 2 when it threw on any rank, whose message (the lowest such rank's, cut at 1000
+/// characters) rank 0 alone prints as `error: <message>`. For the errors every rank meets at
+/// the same point (options, the decomposition's checks, a checkpoint's rank count): a rank that
+/// throws while the others wait in a collective call would leave them waiting.
+template <class F>
+int run_on_ranks(const Communicator& comm, F&& body) {
+    struct Failure {
+        int code;
+        char text[1000];
+    };
+    Failure mine{};
+    try {
+        mine.code = body();
+    } catch (const std::exception& e) {
+        mine.code = 2;
+        std::strncpy(mine.text, e.what(), sizeof mine.text - 1);
+    }
+    const std::vector<Failure> all = comm.all_gather(mine);
+    int code = 0;
+    for (std::size_t r = 0; r < all.size(); ++r) {
+        if (all[r].code == 0) continue;
+        if (code == 0 && comm.rank() == 0 && all[r].text[0] != '\0')
+            std::fprintf(stderr, "error: %s%s\n", r == 0 ? "" : fmt::format("rank {}: ", r).c_str(), all[r].text);
+        code = std::max(code, all[r].code);
+    }
+    return code;
+}
 
 }  // namespace grainflow::parallel

@@ -9,6 +9,8 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <span>
+#include <vector>
 #include <string>
 #include <string_view>
 
@@ -71,6 +73,10 @@ public:
                                     ranks_[0], ranks_[1], ranks_[2], product, rank_count, rank_count, rank_count);
         static constexpr const char* axis_name[3] = {"x", "y", "z"};
         for (int a = 0; a < 3; ++a) {
+            starts_[a].resize(static_cast<std::size_t>(ranks_[a]) + 1);
+            for (int c = 0; c <= ranks_[a]; ++c)
+                starts_[a][c] = static_cast<int>(static_cast<long>(cells_[a]) * c / ranks_[a]);
+            min_cells_[a] = std::max(2, static_cast<int>(std::ceil(min_thickness / cell_size(a) - 1e-9)));
             if (ranks_[a] == 1) continue;
             const int thinnest = cells_[a] / ranks_[a];  // the smallest block holds floor(N / P) cells
             const double h = cell_size(a), thickness = thinnest * h;
@@ -95,10 +101,37 @@ public:
     }
     int rank_at(const std::array<int, 3>& c) const { return (c[2] * ranks_[1] + c[1]) * ranks_[0] + c[0]; }
 
-    /// The first cell of block c along `axis`, and one past its last (c = P gives N).
-    int first_cell(int axis, int c) const {
-        return static_cast<int>(static_cast<long>(cells_[axis]) * c / ranks_[axis]);
+    /// Moves the cuts so that each block holds about as many of the particles at `positions` as
+    /// the others (along each cut axis by the particles' count per cell layer: slabs balance
+    /// exactly to a layer), keeping every block at least as thick as the checks asked. A bed in a
+    /// tall column then gets slabs through the bed instead of most ranks over empty fluid.
+    BlockDecomposition& balance(std::span<const Vec3> positions) {
+        for (int a = 0; a < 3; ++a) {
+            const int p = ranks_[a], n = cells_[a], m = min_cells_[a];
+            if (p == 1) continue;
+            std::vector<std::size_t> per_layer(static_cast<std::size_t>(n), 0);
+            for (const Vec3& x : positions) ++per_layer[static_cast<std::size_t>(cell_along(a, x[a]))];
+            std::vector<int>& st = starts_[a];
+            std::size_t seen = 0;
+            int k = 0;
+            for (int c = 1; c < p; ++c) {
+                const double share = static_cast<double>(positions.size()) * c / p;
+                // The first layer boundary at or past this block's share, within the room the
+                // blocks before and after it need.
+                while (k < n && static_cast<double>(seen + per_layer[static_cast<std::size_t>(k)]) <= share)
+                    seen += per_layer[static_cast<std::size_t>(k++)];
+                const int lo = st[c - 1] + m, hi = n - (p - c) * m;
+                const int cut = std::clamp(k, lo, hi);
+                while (k < cut) seen += per_layer[static_cast<std::size_t>(k++)];
+                while (k > cut) seen -= per_layer[static_cast<std::size_t>(--k)];
+                st[c] = cut;
+            }
+        }
+        return *this;
     }
+
+    /// The first cell of block c along `axis`, and one past its last (c = P gives N).
+    int first_cell(int axis, int c) const { return starts_[axis][static_cast<std::size_t>(c)]; }
     /// Rank r's cells along each axis: [begin, end).
     std::array<int, 3> cell_begin(int rank) const {
         const auto c = coordinates(rank);
@@ -151,6 +184,8 @@ private:
     }
 
     RankGrid ranks_{1, 1, 1};
+    std::array<std::vector<int>, 3> starts_{std::vector<int>{0, 1}, std::vector<int>{0, 1}, std::vector<int>{0, 1}};
+    std::array<int, 3> min_cells_{2, 2, 2};  // the thinnest block allowed along each axis, in cells
     std::array<int, 3> cells_{1, 1, 1};
     Vec3 lo_ = Vec3::Zero(), hi_ = Vec3::Ones();
 };

@@ -3,10 +3,10 @@
 // decomposition (decomposition.hpp) and holds ghost copies of the particles of other blocks
 // within reach of its own, and steps them with the library's DemSolver, unchanged.
 //
-// One step on every rank: the local solver steps its owned and ghost particles; the ghosts'
-// state (position, velocity, angular velocity, force and torque) is then overwritten with their
-// owners', so that the ghosts' next kick and drift repeat their owners' and a ghost stands where
-// its owner stands at every force evaluation. A contact between an owned particle and a ghost
+// One step on every rank: the local solver kicks and drifts its owned and ghost particles; after
+// the drift (DemSolver::run_with's hook) every ghost takes its owner's position, velocity and
+// spin, so that a ghost stands where its owner stands at every force evaluation; the solver then
+// evaluates the forces (a ghost's own, partial, force is never used). A contact between an owned particle and a ghost
 // is evaluated on both ranks, each keeping the force on its own particle (the symmetric
 // scheme: no force is sent back, and the pair's history is kept on both ranks).
 //
@@ -27,6 +27,7 @@
 #include <grainflow/parallel/communicator.hpp>
 #include <grainflow/parallel/decomposition.hpp>
 #include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -56,9 +57,17 @@ struct PairRecord {
     HistoryRecord history;
 };
 
-/// The state a ghost is refreshed with after every step.
+/// Wall-clock seconds of this rank in each part of its steps.
+struct DistributedTimings {
+    double local_step = 0.0;      ///< the local solver's steps (owned particles and ghosts)
+    double ghost_refresh = 0.0;   ///< packing, exchanging and writing the ghosts' state
+    double reduction = 0.0;       ///< the per-step max (waiting for the slowest rank shows here)
+    double redistribution = 0.0;  ///< migration, new ghosts and the local solver's re-install
+};
+
+/// The state a ghost takes from its owner after every drift.
 struct GhostState {
-    double x[3], v[3], w[3], f[3], t[3];
+    double x[3], v[3], w[3];
 };
 
 template <dem::ContactLaw Law = dem::HertzMindlin, dem::RollingResistance Rolling = dem::rolling::ConstantTorque>
@@ -83,6 +92,10 @@ public:
                                     comm_.size());
         if (settings_.skin <= 0.0) settings_.skin = 0.4 * all.min_radius();
         settings_.sort_every = 0;
+        // The ranks check their owned particles together (a rank throwing alone would leave
+        // the others waiting); the local solvers do not.
+        check_particles_ = settings_.check_particles;
+        settings_.check_particles = false;
         max_radius_ = all.max_radius();
         ghost_reach_ = 2.0 * max_radius_ + 1.5 * settings_.skin;
         total_particles_ = all.size();
@@ -97,12 +110,11 @@ public:
             if (decomposition_.owner_of(all.position[i]) == comm_.rank()) owned.push_back(record_of(all, i, Vec3::Zero()));
         sort_by_cell(owned);
         owned_ = owned.size();
-        std::vector<ParticleRecord> ghosts = exchange_ghosts(owned);
+        const std::vector<ParticleRecord>& ghosts = exchange_ghosts(owned);
         if (owned_ > 0) {
             particles::ParticleSet local = particle_set(owned, ghosts);
             solver_.emplace(std::move(local), species_, column_, settings_, law_, rolling_);
         }
-        remember_reference();
         check_count();
     }
 
@@ -131,30 +143,14 @@ public:
         return most * comm_.size() / static_cast<double>(total_particles_);
     }
 
-    /// Advances `steps` steps (each a DemSolver step, the ghosts refreshed after it).
+    /// Advances `steps` steps: the local solver's runs, each until a redistribution is due.
     void run(std::uint64_t steps) {
-        for (std::uint64_t s = 0; s < steps; ++s) step();
+        while (steps > 0) steps -= run_until_redistribution(steps);
     }
+    void step() { run(1); }
 
-    void step() {
-        std::string failure;
-        if (solver_) {
-            try {
-                solver_->step();
-            } catch (const run_error& e) {
-                failure = e.what();
-            }
-        }
-        ++steps_;
-        refresh_ghosts();
-        // One reduction says both whether a rank failed and whether a redistribution is due.
-        const double local = failure.empty() ? max_move2() : INFINITY;
-        const double worst = comm_.max(local);
-        if (worst == INFINITY)
-            throw run_error(failure.empty() ? fmt::format("another rank stopped at step {}", steps_)
-                                            : fmt::format("rank {}: {}", comm_.rank(), failure));
-        if (worst > 0.25 * settings_.skin * settings_.skin) redistribute();
-    }
+    const DistributedTimings& timings() const { return timings_; }
+    void reset_timings() { timings_ = {}; }
 
     /// Every rank's owned particles on rank 0, ordered by id (empty on the others).
     std::vector<ParticleRecord> gather() const {
@@ -185,8 +181,8 @@ public:
     }
 
     /// Restart state of this rank (written one file per rank, parallel/checkpoint.hpp): the rank
-    /// count and rank, the step and the counters, the owned count, the refresh lists, the
-    /// positions of the last redistribution, and the local solver's own state (its particles in
+    /// count and rank, the step and the counters, the owned count, the refresh lists, and the
+    /// local solver's own state (its particles in
     /// their order, with the ghosts, its list and histories). Restored on the same rank count,
     /// a run continues bit for bit: nothing is redistributed that the straight run did not.
     template <class V>
@@ -203,7 +199,6 @@ public:
         std::uint64_t owned = owned_;
         v("mpi/owned", owned);
         owned_ = static_cast<std::size_t>(owned);
-        v("mpi/reference_position", reference_);
         v("mpi/ghost_send", ghost_send_);
         v("mpi/ghost_recv", ghost_recv_);
         v("mpi/ghost_counts", ghost_counts_);
@@ -231,7 +226,7 @@ public:
                                   checkpoint_rank_, checkpoint_ranks_, comm_.rank(), comm_.size(), checkpoint_ranks_);
         else if (ghost_send_.size() != static_cast<std::size_t>(comm_.size()) ||
                  ghost_counts_.size() != static_cast<std::size_t>(comm_.size()) ||
-                 (solver_ && (reference_.size() != owned_ || solver_->particles().size() < owned_ + ghost_recv_.size())))
+                 (solver_ && solver_->particles().size() < owned_ + ghost_recv_.size()))
             problem = "the restored MPI state is inconsistent (refresh lists and particles do not fit together): the "
                       "checkpoint is damaged or of another bed";
         if (problem.empty() && solver_) {
@@ -247,6 +242,75 @@ public:
     }
 
 private:
+    /// Steps until `steps` are taken or a redistribution is due (it is then done after that
+    /// step); returns the steps taken. In every step, after the drift: the ghosts take their
+    /// owners' positions, velocities and spins, and one reduction says whether a particle left
+    /// the column or became non-finite on any rank (every rank then throws) and whether a
+    /// redistribution is due.
+    std::uint64_t run_until_redistribution(std::uint64_t steps) {
+        using clock = std::chrono::steady_clock;
+        auto seconds = [](clock::time_point a, clock::time_point b) { return std::chrono::duration<double>(b - a).count(); };
+        bool due = false, failed = false;
+        std::string failure;
+        double in_hook = 0.0;
+        auto after_drift = [&](const dem::DriftOutcome& drift) -> bool {
+            const auto t0 = clock::now();
+            ++steps_;
+            refresh_ghosts();
+            const auto t1 = clock::now();
+            // The drift's largest move is since the last list build, which (but for a build in
+            // the step that ends a run) is the last redistribution; it includes the ghosts'
+            // drifts, close to their owners' moves: a redistribution is due once it is half
+            // the skin on any rank.
+            if (failure.empty() && drift.lost) failure = lost_particle();
+            const double worst = comm_.max(failure.empty() ? drift.max_move2 : INFINITY);
+            const auto t2 = clock::now();
+            timings_.ghost_refresh += seconds(t0, t1);
+            timings_.reduction += seconds(t1, t2);
+            in_hook += seconds(t0, t2);
+            failed = worst == INFINITY;
+            due = !failed && worst > 0.25 * settings_.skin * settings_.skin;
+            return failed || due;
+        };
+        const auto start = clock::now();
+        std::uint64_t done = 0;
+        if (solver_) {
+            done = solver_->run_with(steps, dem::NoFollower{}, after_drift);
+        } else {
+            while (done < steps)
+                if (++done, after_drift(dem::DriftOutcome{})) break;
+        }
+        timings_.local_step += seconds(start, clock::now()) - in_hook;
+        if (failed)
+            throw run_error(failure.empty() ? fmt::format("another rank stopped at step {}", steps_)
+                                            : fmt::format("rank {}: {}", comm_.rank(), failure));
+        if (due) {
+            const auto t0 = clock::now();
+            redistribute();
+            timings_.redistribution += seconds(t0, clock::now());
+        }
+        return done;
+    }
+
+    /// What is wrong with the first owned particle that is non-finite or wholly outside the
+    /// column (empty when none is), as DemSolver says it.
+    std::string lost_particle() const {
+        if (!solver_ || !check_particles_) return {};
+        const auto& p = solver_->particles();
+        for (std::size_t i = 0; i < owned_; ++i) {
+            const Vec3& x = p.position[i];
+            if (!(x.allFinite() && p.velocity[i].allFinite()))
+                return fmt::format("particle {} became non-finite at step {}: position ({}, {}, {}); reduce the time "
+                                   "step or check the forces",
+                                   p.id[i], steps_, x.x(), x.y(), x.z());
+            if (!column_.contains(x, -p.radius[i]))
+                return fmt::format("particle {} left the column ({}) at step {}: position ({}, {}, {}); a particle "
+                                   "passing a wall means the time step is too large or the walls too soft",
+                                   p.id[i], column_.describe(), steps_, x.x(), x.y(), x.z());
+        }
+        return {};
+    }
+
     static ParticleRecord record_of(const particles::ParticleSet& p, std::size_t i, const Vec3& held) {
         ParticleRecord r{};
         for (int a = 0; a < 3; ++a) {
@@ -298,8 +362,9 @@ private:
 
     /// Orders records by neighbour cell, then id (an order every rank count agrees on); returns
     /// the order (old index of each new position).
-    std::vector<std::uint32_t> sort_by_cell(std::vector<ParticleRecord>& recs) const {
-        std::vector<std::pair<std::uint64_t, std::uint32_t>> key(recs.size());
+    std::vector<std::uint32_t> sort_by_cell(std::vector<ParticleRecord>& recs) {
+        auto& key = sort_key_;
+        key.resize(recs.size());
         for (std::size_t k = 0; k < recs.size(); ++k) {
             const std::uint64_t cell = order_grid_.cell_of(Vec3(recs[k].x[0], recs[k].x[1], recs[k].x[2]));
             key[k] = {cell, static_cast<std::uint32_t>(k)};
@@ -308,12 +373,12 @@ private:
             return a.first != b.first ? a.first < b.first : recs[a.second].id < recs[b.second].id;
         });
         std::vector<std::uint32_t> order(recs.size());
-        std::vector<ParticleRecord> sorted(recs.size());
+        sorted_.resize(recs.size());
         for (std::size_t k = 0; k < recs.size(); ++k) {
             order[k] = key[k].second;
-            sorted[k] = recs[key[k].second];
+            sorted_[k] = recs[key[k].second];
         }
-        recs.swap(sorted);
+        recs.swap(sorted_);
         return order;
     }
 
@@ -335,17 +400,23 @@ private:
     /// returns this rank's ghosts, ordered by cell and id; sets the refresh lists: what this rank
     /// sends each rank after a step (its owned particles' local indices), and where each
     /// received ghost goes (owned_ + its place after the sort).
-    std::vector<ParticleRecord> exchange_ghosts(const std::vector<ParticleRecord>& owned) {
+    std::vector<ParticleRecord>& exchange_ghosts(const std::vector<ParticleRecord>& owned) {
         const std::size_t ranks = static_cast<std::size_t>(comm_.size());
-        std::vector<std::vector<ParticleRecord>> send(ranks);
-        ghost_send_.assign(ranks, {});
-        plan_ghosts(owned, send, ghost_send_);
-        std::vector<ParticleRecord> ghosts = comm_.all_to_all(send, &ghost_counts_);
-        const std::vector<std::uint32_t> order = sort_by_cell(ghosts);
+        clear_rows(ghost_out_, ranks);
+        clear_rows(ghost_send_, ranks);
+        plan_ghosts(owned, ghost_out_, ghost_send_);
+        comm_.all_to_all(ghost_out_, ghosts_, &ghost_counts_);
+        const std::vector<std::uint32_t> order = sort_by_cell(ghosts_);
         ghost_recv_.assign(order.size(), 0);
         for (std::size_t k = 0; k < order.size(); ++k)
             ghost_recv_[order[k]] = static_cast<std::uint32_t>(owned_ + k);
-        return ghosts;
+        return ghosts_;
+    }
+    /// `rows` empty rows, keeping each row's memory.
+    template <class T>
+    static void clear_rows(std::vector<std::vector<T>>& v, std::size_t rows) {
+        v.resize(rows);
+        for (auto& row : v) row.clear();
     }
 
     particles::ParticleSet particle_set(const std::vector<ParticleRecord>& owned,
@@ -375,12 +446,11 @@ private:
 
     /// Overwrites every ghost's state with its owner's.
     void refresh_ghosts() {
-        std::vector<std::vector<GhostState>> send(static_cast<std::size_t>(comm_.size()));
-        for (std::size_t q = 0; q < send.size(); ++q) {
-            send[q].reserve(ghost_send_[q].size());
-            for (std::uint32_t i : ghost_send_[q]) send[q].push_back(ghost_state(i));
-        }
-        const std::vector<GhostState> got = comm_.all_to_all_known(send, ghost_counts_);
+        clear_rows(refresh_out_, static_cast<std::size_t>(comm_.size()));
+        for (std::size_t q = 0; q < refresh_out_.size(); ++q)
+            for (std::uint32_t i : ghost_send_[q]) refresh_out_[q].push_back(ghost_state(i));
+        comm_.all_to_all_known(refresh_out_, ghost_counts_, refresh_in_);
+        const std::vector<GhostState>& got = refresh_in_;
         if (!solver_) return;
         auto& p = solver_->particles();
         for (std::size_t k = 0; k < got.size(); ++k) {
@@ -389,8 +459,6 @@ private:
             p.position[i] = Vec3(s.x[0], s.x[1], s.x[2]);
             p.velocity[i] = Vec3(s.v[0], s.v[1], s.v[2]);
             p.angular_velocity[i] = Vec3(s.w[0], s.w[1], s.w[2]);
-            p.force[i] = Vec3(s.f[0], s.f[1], s.f[2]);
-            p.torque[i] = Vec3(s.t[0], s.t[1], s.t[2]);
         }
     }
     GhostState ghost_state(std::size_t i) const {
@@ -400,23 +468,10 @@ private:
             s.x[a] = p.position[i][a];
             s.v[a] = p.velocity[i][a];
             s.w[a] = p.angular_velocity[i][a];
-            s.f[a] = p.force[i][a];
-            s.t[a] = p.torque[i][a];
         }
         return s;
     }
 
-    double max_move2() const {
-        double m = 0.0;
-        if (!solver_) return m;
-        const auto& x = solver_->particles().position;
-        for (std::size_t i = 0; i < owned_; ++i) m = std::max(m, (x[i] - reference_[i]).squaredNorm());
-        return m;
-    }
-    void remember_reference() {
-        reference_.clear();
-        if (solver_) reference_.assign(solver_->particles().position.begin(), solver_->particles().position.begin() + owned_);
-    }
     void check_count() {
         const std::uint64_t n = comm_.sum_ordered(static_cast<std::uint64_t>(owned_));
         if (n != total_particles_)
@@ -427,15 +482,20 @@ private:
 
     /// Migration and new ghosts (see the head of this file).
     void redistribute() {
-        const std::size_t ranks = static_cast<std::size_t>(comm_.size());
-        std::vector<std::vector<ParticleRecord>> move(ranks);
-        std::vector<std::vector<HistoryRecord>> move_walls(ranks);
-        std::vector<std::vector<PairRecord>> move_pairs(ranks);
+        const std::size_t ranks = static_cast<std::size_t>(comm_.size()), me = static_cast<std::size_t>(comm_.rank());
+        // The particles staying on this rank are this rank's rows of the send lists (not sent).
+        auto& move = move_out_;
+        auto& move_walls = move_walls_out_;
+        auto& move_pairs = move_pairs_out_;
+        clear_rows(move, ranks);
+        clear_rows(move_walls, ranks);
+        clear_rows(move_pairs, ranks);
         if (solver_) {
             const auto& p = solver_->particles();
             const auto& list = solver_->neighbor_list();
             const auto& wall_history = solver_->wall_history();
-            std::vector<int> dest(owned_);
+            std::vector<int>& dest = destination_;
+            dest.resize(owned_);
             for (std::size_t i = 0; i < owned_; ++i) {
                 dest[i] = decomposition_.owner_of(p.position[i]);
                 migrations_ += dest[i] != comm_.rank();
@@ -458,19 +518,25 @@ private:
                 }
             }
         }
-        std::vector<ParticleRecord> owned = comm_.all_to_all(move);
-        const std::vector<HistoryRecord> walls_in = comm_.all_to_all(move_walls);
-        const std::vector<PairRecord> pairs_in = comm_.all_to_all(move_pairs);
+        // Those staying first, then the arrivals in the senders' rank order.
+        std::vector<ParticleRecord>& owned = move[me];
+        std::vector<HistoryRecord>& walls_in = move_walls[me];
+        std::vector<PairRecord>& pairs_in = move_pairs[me];
+        comm_.all_to_all(move, arrived_);
+        owned.insert(owned.end(), arrived_.begin(), arrived_.end());
+        comm_.all_to_all(move_walls, arrived_walls_);
+        walls_in.insert(walls_in.end(), arrived_walls_.begin(), arrived_walls_.end());
+        comm_.all_to_all(move_pairs, arrived_pairs_);
+        pairs_in.insert(pairs_in.end(), arrived_pairs_.begin(), arrived_pairs_.end());
         const std::vector<std::uint32_t> owned_order = sort_by_cell(owned);
 
         owned_ = owned.size();
-        const std::vector<ParticleRecord> ghosts = exchange_ghosts(owned);
+        const std::vector<ParticleRecord>& ghosts = exchange_ghosts(owned);
         ++redistributions_;
         if (owned_ == 0)
             solver_.reset();
         else
             install(owned, ghosts, owned_order, walls_in, pairs_in);
-        remember_reference();
         check_count();
     }
 
@@ -570,11 +636,25 @@ private:
                   migrations_ = 0;
     double max_radius_ = 0.0, ghost_reach_ = 0.0;
     dem::CellGrid order_grid_;
-    std::vector<Vec3> reference_, held_;
+    std::vector<Vec3> held_;
     std::vector<std::vector<std::uint32_t>> ghost_send_;
     std::vector<std::uint32_t> ghost_recv_;
     std::vector<int> ghost_counts_;  // ghosts from each rank since the last redistribution
+    // Exchange buffers, kept between steps and redistributions (their memory is reused).
+    std::vector<std::vector<ParticleRecord>> ghost_out_, move_out_;
+    std::vector<std::vector<HistoryRecord>> move_walls_out_;
+    std::vector<std::vector<PairRecord>> move_pairs_out_;
+    std::vector<std::vector<GhostState>> refresh_out_;
+    std::vector<GhostState> refresh_in_;
+    std::vector<ParticleRecord> ghosts_, arrived_;
+    std::vector<HistoryRecord> arrived_walls_;
+    std::vector<PairRecord> arrived_pairs_;
+    std::vector<int> destination_;
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> sort_key_;
+    std::vector<ParticleRecord> sorted_;
     std::int32_t checkpoint_ranks_ = 0, checkpoint_rank_ = 0;  // as a restored checkpoint says
+    DistributedTimings timings_;
+    bool check_particles_ = true;
 };
 
 }  // namespace grainflow::parallel
