@@ -33,17 +33,12 @@ add_test(NAME "package: downstream find_package consumer"
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_work
           -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
 
-# The MPI tests (-DGRAINFLOW_MPI=ON): one program with an MPI main, run on 1, 2 and 3 ranks (more
-# ranks than cores: --oversubscribe), one thread per rank.
+# The MPI tests (-DGRAINFLOW_MPI=ON): one program (MPI started by a Catch2 listener in it), run on
+# 1, 2 and 3 ranks (more ranks than cores: --oversubscribe), one thread per rank.
 if(GRAINFLOW_MPI)
   file(GLOB _mpi_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_*.cpp)
-  add_library(grainflow_catch_mpi_main STATIC mpi/mpi_main.cpp)
-  target_link_libraries(grainflow_catch_mpi_main PUBLIC Catch2::Catch2 grainflow::mpi grainflow_dev_flags)
-  if(GRAINFLOW_SANITIZE)
-    target_compile_options(grainflow_catch_mpi_main PRIVATE -Wno-maybe-uninitialized)  # as grainflow_catch_main
-  endif()
   add_executable(test_mpi ${_mpi_sources})
-  target_link_libraries(test_mpi PRIVATE grainflow_catch_mpi_main grainflow::mpi grainflow::io grainflow_dev_flags)
+  target_link_libraries(test_mpi PRIVATE grainflow_catch_main grainflow::mpi grainflow::io grainflow_dev_flags)
   foreach(ranks 1 2 3)
     add_test(NAME "mpi: ${ranks} ranks"
       COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe ${MPIEXEC_PREFLAGS}

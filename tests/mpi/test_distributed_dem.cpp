@@ -3,6 +3,7 @@
 // migrations, the particle count and mass through them, and contacts that lie across a rank
 // boundary or slide across one, with their tangential histories. Run with 1, 2 and 3 ranks.
 #include "../dem/dem_test_util.hpp"
+#define CATCH_CONFIG_EXTERNAL_INTERFACES
 #include <catch2/catch.hpp>
 #include <grainflow/core/random.hpp>
 #include <grainflow/parallel/checkpoint.hpp>
@@ -18,7 +19,21 @@ using grainflow::testing::glass_species;
 using grainflow::testing::settings;
 
 namespace {
-/// MPI_COMM_WORLD (made on first use: MPI is initialised in main).
+/// MPI around the test run, on the suite's shared Catch2 main (one main compiled for every test
+/// program): every rank runs every test case in the same order, so the collective calls inside
+/// them match, and a test's checks use values every rank holds (broadcast from rank 0 where
+/// rank 0 computed them), so all ranks pass or fail together.
+struct MpiAroundTheRun : Catch::TestEventListenerBase {
+    using TestEventListenerBase::TestEventListenerBase;
+    void testRunStarting(Catch::TestRunInfo const&) override {
+        int provided = 0;
+        MPI_Init_thread(nullptr, nullptr, MPI_THREAD_FUNNELED, &provided);
+    }
+    void testRunEnded(Catch::TestRunStats const&) override { MPI_Finalize(); }
+};
+CATCH_REGISTER_LISTENER(MpiAroundTheRun)
+
+/// MPI_COMM_WORLD (made on first use, inside the run).
 const parallel::Communicator& world_communicator() {
     static const parallel::Communicator c;
     return c;
