@@ -32,22 +32,10 @@ int main(int argc, char** argv) {
         opt.add_double("skin", 0.0, "Verlet skin [m] (0: 0.2 of the smallest diameter)", {.min = 0.0});
         if (!opt.parse(argc, argv)) return 0;
         const std::string restart = opt.text("restart");
-        if (opt.text("packing").empty() == restart.empty())
-            throw error("give exactly one of --packing FILE.csv (settle_bed writes one) and --restart FILE.h5 (water_bed "
-                        "or air_bed write checkpoint.h5)");
-        geometry::Column column = programs::column_from(opt);
-        particles::Material material = app::material_from(opt);
-        particles::ParticleSet packing;
-        if (restart.empty()) {
-            packing = io::read_packing_csv(opt.text("packing"), column, material.density);
-        } else {
-            programs::refuse_run_options(opt, restart);
-            const app::Options run = programs::options_of_checkpoint(restart);
-            column = programs::column_from(run);
-            material = app::material_from(run);
-            packing = programs::particles_of_checkpoint(restart);
-        }
-        const dem::SpeciesTable<> species = programs::species_of(packing, material);
+        programs::BenchmarkBed bed = programs::benchmark_bed(opt);
+        const geometry::Column column = bed.column;
+        particles::ParticleSet packing = std::move(bed.particles);
+        const dem::SpeciesTable<> species = programs::species_of(packing, bed.material);
         dem::DemSettings s;
         s.time_step = opt.real("dt");
         s.execution.threads = static_cast<int>(opt.integer("threads"));

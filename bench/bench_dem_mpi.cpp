@@ -7,7 +7,6 @@
 // wall time). Built with -DGRAINFLOW_MPI=ON.
 #include "common/bed_options.hpp"
 #include "common/fluidized_bed.hpp"
-#include <grainflow/io/packing_csv.hpp>
 #include <grainflow/parallel/distributed_dem.hpp>
 #include <chrono>
 #include <fmt/core.h>
@@ -34,22 +33,10 @@ int main(int argc, char** argv) {
         opt.add_double("dt", 5e-6, "DEM time step [s]", {.min = 0.0, .min_open = true, .max = 1e-3});
         opt.add_double("skin", 0.0, "Verlet skin [m] (0: 0.2 of the smallest diameter)", {.min = 0.0});
         if (!opt.parse(argc, argv)) return 0;
-        const std::string restart = opt.text("restart");
-        if (opt.text("packing").empty() == restart.empty())
-            throw error("give exactly one of --packing FILE.csv and --restart FILE.h5");
-        geometry::Column column = programs::column_from(opt);
-        particles::Material material = app::material_from(opt);
-        particles::ParticleSet bed;
-        if (restart.empty()) {
-            bed = io::read_packing_csv(opt.text("packing"), column, material.density);
-        } else {
-            programs::refuse_run_options(opt, restart);
-            const app::Options run = programs::options_of_checkpoint(restart);
-            column = programs::column_from(run);
-            material = app::material_from(run);
-            bed = programs::particles_of_checkpoint(restart);
-        }
-        const auto species = programs::species_of(bed, material);
+        programs::BenchmarkBed start = programs::benchmark_bed(opt);
+        const geometry::Column column = start.column;
+        const particles::ParticleSet bed = std::move(start.particles);
+        const auto species = programs::species_of(bed, start.material);
         dem::DemSettings s;
         s.time_step = opt.real("dt");
         s.execution.threads = 1;

@@ -33,6 +33,15 @@ app::Options options_of_checkpoint(const std::filesystem::path& path);
 /// or one of `extra`, is an error, since the run in the checkpoint fixes them.
 void refuse_run_options(const app::Options& given, const std::filesystem::path& restart,
                         std::initializer_list<std::string_view> extra = {});
+/// A benchmark's starting bed: from --packing, in the column and of the material the options
+/// give, or from the checkpoint --restart, with its run's column and material (giving those
+/// options with it is an error). Exactly one of the two must be given.
+struct BenchmarkBed {
+    geometry::Column column;
+    particles::Material material;
+    particles::ParticleSet particles;
+};
+BenchmarkBed benchmark_bed(const app::Options& opt);
 /// The particles of a checkpoint in its (spatially sorted) order.
 particles::ParticleSet particles_of_checkpoint(const std::filesystem::path& path);
 /// The same from a checkpoint being read.

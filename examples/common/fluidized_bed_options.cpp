@@ -8,6 +8,7 @@
 #include <grainflow/dem/packing.hpp>
 #include <grainflow/io/checkpoint.hpp>
 #include <grainflow/io/hdf5.hpp>
+#include <grainflow/io/packing_csv.hpp>
 #include <fmt/core.h>
 #include <algorithm>
 #include <cmath>
@@ -266,6 +267,21 @@ particles::ParticleSet particles_of_checkpoint(const std::filesystem::path& path
     particles::ParticleSet bed;
     io::read_checkpoint(path, [&](io::StateReader& r) { read_checkpoint_particles(r, bed); });
     return bed;
+}
+
+BenchmarkBed benchmark_bed(const app::Options& opt) {
+    const std::string restart = opt.text("restart");
+    if (opt.text("packing").empty() == restart.empty())
+        throw error("give exactly one of --packing FILE.csv (settle_bed writes one) and --restart FILE.h5 (water_bed "
+                    "or air_bed write checkpoint.h5)");
+    if (restart.empty()) {
+        BenchmarkBed bed{column_from(opt), app::material_from(opt), {}};
+        bed.particles = io::read_packing_csv(opt.text("packing"), bed.column, bed.material.density);
+        return bed;
+    }
+    refuse_run_options(opt, restart);
+    const app::Options run = options_of_checkpoint(restart);
+    return {column_from(run), app::material_from(run), particles_of_checkpoint(restart)};
 }
 
 RunSpec run_spec_from(const app::Options& opt, const char* name, const media::Fluid& default_medium) {
