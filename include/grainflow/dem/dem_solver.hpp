@@ -248,6 +248,24 @@ public:
         publish_loads();
     }
 
+    /// What is wrong with the first of particles 0 .. count-1 that is non-finite or wholly
+    /// outside the column (empty when none is): the message a run stops with.
+    std::string bad_particle(std::size_t count) const {
+        for (std::size_t i = 0; i < count && i < p_.size(); ++i) {
+            const Vec3& x = p_.position[i];
+            if (!(x.allFinite() && p_.velocity[i].allFinite()))
+                return fmt::format("particle {} became non-finite at step {} (t = {} s): position ({}, {}, {}), "
+                                   "velocity ({}, {}, {}); reduce the time step or check the forces",
+                                   p_.id[i], steps_, time_, x.x(), x.y(), x.z(), p_.velocity[i].x(), p_.velocity[i].y(),
+                                   p_.velocity[i].z());
+            if (!column_.contains(x, -p_.radius[i]))
+                return fmt::format("particle {} left the column ({}) at step {} (t = {} s): position ({}, {}, {}); "
+                                   "a particle passing a wall means the time step is too large or the walls too soft",
+                                   p_.id[i], column_.describe(), steps_, time_, x.x(), x.y(), x.z());
+        }
+        return {};
+    }
+
     // --- diagnostics (diagnostics.hpp) --------------------------------------------------------
     /// Number of particle–particle contacts (overlap > 0) of each particle, into
     /// particles().coordination_number; returns the mean.
@@ -282,19 +300,8 @@ private:
     }
 
     void report_bad_particle() const {
-        for (std::size_t i = 0; i < p_.size(); ++i) {
-            const Vec3& x = p_.position[i];
-            if (!(x.allFinite() && p_.velocity[i].allFinite()))
-                throw run_error(fmt::format("particle {} became non-finite at step {} (t = {} s): position ({}, {}, {}), "
-                                            "velocity ({}, {}, {}); reduce the time step or check the forces",
-                                            p_.id[i], steps_, time_, x.x(), x.y(), x.z(), p_.velocity[i].x(),
-                                            p_.velocity[i].y(), p_.velocity[i].z()));
-            if (!column_.contains(x, -p_.radius[i]))
-                throw run_error(fmt::format("particle {} left the column ({}) at step {} (t = {} s): position ({}, {}, {}); "
-                                            "a particle passing a wall means the time step is too large or the "
-                                            "walls too soft",
-                                            p_.id[i], column_.describe(), steps_, time_, x.x(), x.y(), x.z()));
-        }
+        const std::string problem = bad_particle(p_.size());
+        if (!problem.empty()) throw run_error(problem);
     }
 
     /// Bins particles into cells, re-sorts them spatially when due, and rebuilds the Verlet list

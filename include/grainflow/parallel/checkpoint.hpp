@@ -25,21 +25,6 @@ inline std::filesystem::path rank_checkpoint_file(const std::filesystem::path& d
     return dir / fmt::format("checkpoint_step{}_rank{}_of{}.h5", step, rank, ranks);
 }
 
-namespace detail {
-/// Runs f on every rank; if it threw on any, every rank throws (the thrower's message where it
-/// was thrown), so that no rank is left waiting in a collective call.
-template <class F>
-void on_every_rank(const Communicator& comm, std::string_view what, F&& f) {
-    std::string problem;
-    try {
-        f();
-    } catch (const std::exception& e) {
-        problem = e.what();
-    }
-    if (comm.any(!problem.empty()))
-        throw error(problem.empty() ? fmt::format("{}: another rank failed", what) : fmt::format("{}: {}", what, problem));
-}
-}  // namespace detail
 
 /// Writes every rank's state into `dir` (created), then the index `dir/checkpoint_index.txt`, and
 /// removes the files of the previous checkpoint. Collective.
@@ -47,12 +32,12 @@ template <class Dem>
 void write_checkpoint(const std::filesystem::path& dir, Dem& dem) {
     const Communicator& comm = dem.communicator();
     const std::uint64_t step = dem.step_count();
-    detail::on_every_rank(comm, "writing the checkpoint", [&] {
+    on_every_rank(comm, "writing the checkpoint", [&] {
         std::filesystem::create_directories(dir);
         io::write_checkpoint(rank_checkpoint_file(dir, step, comm.rank(), comm.size()),
                              [&](io::StateWriter& w) { dem.visit_state(w); });
     });
-    detail::on_every_rank(comm, "writing the checkpoint index", [&] {
+    on_every_rank(comm, "writing the checkpoint index", [&] {
         if (comm.rank() == 0)
             io::write_text_atomically(dir / "checkpoint_index.txt", [&](std::ostream& os) {
                 os << distributed_checkpoint_format << "\nranks " << comm.size() << "\nstep " << step << "\n";
@@ -74,7 +59,7 @@ void write_checkpoint(const std::filesystem::path& dir, Dem& dem) {
 template <class Dem>
 void read_checkpoint(const std::filesystem::path& dir, Dem& dem) {
     const Communicator& comm = dem.communicator();
-    detail::on_every_rank(comm, "restoring the checkpoint", [&] {
+    on_every_rank(comm, "restoring the checkpoint", [&] {
         std::ifstream in(dir / "checkpoint_index.txt");
         std::string format, key_ranks, key_step;
         int ranks = 0;

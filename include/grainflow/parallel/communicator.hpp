@@ -10,6 +10,8 @@
 #include <cstdio>
 #include <cstring>
 #include <numeric>
+#include <string>
+#include <string_view>
 #include <type_traits>
 #include <vector>
 
@@ -160,6 +162,20 @@ private:
     mutable std::vector<int> counts_, layout_;
     mutable std::vector<unsigned char> packed_;
 };
+
+/// Runs f on every rank; if it threw on any, every rank throws (the thrower's message where it
+/// was thrown, prefixed by `what`), so that no rank is left waiting in a collective call.
+template <class F>
+void on_every_rank(const Communicator& comm, std::string_view what, F&& f) {
+    std::string problem;
+    try {
+        f();
+    } catch (const std::exception& e) {
+        problem = e.what();
+    }
+    if (comm.any(!problem.empty()))
+        throw error(problem.empty() ? fmt::format("{}: another rank failed", what) : fmt::format("{}: {}", what, problem));
+}
 
 /// Runs a program's body on every rank and returns its exit code, the same on every rank: 0,
 /// or 2 when it threw on any rank, whose message (the lowest such rank's, cut at 1000

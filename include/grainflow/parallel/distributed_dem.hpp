@@ -229,15 +229,10 @@ public:
                  (solver_ && solver_->particles().size() < owned_ + ghost_recv_.size()))
             problem = "the restored MPI state is inconsistent (refresh lists and particles do not fit together): the "
                       "checkpoint is damaged or of another bed";
-        if (problem.empty() && solver_) {
-            try {
-                solver_->after_restore();
-            } catch (const error& e) {
-                problem = e.what();
-            }
-        }
-        if (comm_.any(!problem.empty()))
-            throw error(problem.empty() ? std::string("another rank could not restore its checkpoint") : problem);
+        on_every_rank(comm_, "restoring the checkpoint", [&] {
+            if (!problem.empty()) throw error(problem);
+            if (solver_) solver_->after_restore();
+        });
         check_count();
     }
 
@@ -295,20 +290,7 @@ private:
     /// What is wrong with the first owned particle that is non-finite or wholly outside the
     /// column (empty when none is), as DemSolver says it.
     std::string lost_particle() const {
-        if (!solver_ || !check_particles_) return {};
-        const auto& p = solver_->particles();
-        for (std::size_t i = 0; i < owned_; ++i) {
-            const Vec3& x = p.position[i];
-            if (!(x.allFinite() && p.velocity[i].allFinite()))
-                return fmt::format("particle {} became non-finite at step {}: position ({}, {}, {}); reduce the time "
-                                   "step or check the forces",
-                                   p.id[i], steps_, x.x(), x.y(), x.z());
-            if (!column_.contains(x, -p.radius[i]))
-                return fmt::format("particle {} left the column ({}) at step {}: position ({}, {}, {}); a particle "
-                                   "passing a wall means the time step is too large or the walls too soft",
-                                   p.id[i], column_.describe(), steps_, x.x(), x.y(), x.z());
-        }
-        return {};
+        return solver_ && check_particles_ ? solver_->bad_particle(owned_) : std::string{};
     }
 
     static ParticleRecord record_of(const particles::ParticleSet& p, std::size_t i, const Vec3& held) {
