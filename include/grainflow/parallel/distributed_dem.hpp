@@ -44,6 +44,10 @@ struct ParticleRecord {
     std::uint64_t id;
     std::uint32_t species, coordination_number;
 };
+// record_of and particle_set copy the particle set's fields one by one: a field added to
+// ParticleSet must be added to the record and to both, or it would not migrate.
+static_assert(particles::ParticleSet::field_count() == 12,
+              "ParticleSet gained or lost a field: carry it in ParticleRecord, record_of and particle_set");
 
 /// A contact history (tangential displacement and the rolling model's vector) as plain numbers.
 struct HistoryRecord {

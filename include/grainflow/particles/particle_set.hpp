@@ -47,7 +47,7 @@ struct ParticleSet {
 
     /// Visits every per-particle array as f(name, vector&). The names are the output names.
     template <class F>
-    void for_each_field(F&& f) {
+    constexpr void for_each_field(F&& f) {
         f("position", position);
         f("velocity", velocity);
         f("angular_velocity", angular_velocity);
@@ -64,6 +64,16 @@ struct ParticleSet {
     template <class F>
     void for_each_field(F&& f) const {
         const_cast<ParticleSet*>(this)->for_each_field([&](const char* name, const auto& v) { f(name, v); });
+    }
+
+    /// The number of per-particle arrays, at compile time: a copy of the fields listed by hand
+    /// elsewhere (the MPI migration record) asserts against it, so a new field cannot be dropped
+    /// silently.
+    static consteval std::size_t field_count() {
+        std::size_t n = 0;
+        ParticleSet p;
+        p.for_each_field([&n](const char*, auto&) { ++n; });
+        return n;
     }
 
     void reserve(std::size_t n) {
