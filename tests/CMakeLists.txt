@@ -32,6 +32,10 @@ add_test(NAME "package: downstream find_package consumer"
           -DGUIDE_MD=${PROJECT_SOURCE_DIR}/docs/guide.md
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_work
           -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
+# The longest test (it compiles three programs, about 45 s): started first under ctest -j, so it
+# compiles beside the others instead of after them (a fresh clone has no timings for ctest to
+# order by).
+set_tests_properties("package: downstream find_package consumer" PROPERTIES COST 10000)
 
 # The MPI tests (-DGRAINFLOW_MPI=ON): one program (MPI started by a Catch2 listener in it), run on
 # 1, 2 and 3 ranks (more ranks than cores: --oversubscribe), one thread per rank.
