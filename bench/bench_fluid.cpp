@@ -12,6 +12,7 @@
 #include <grainflow/app/options.hpp>
 #include <grainflow/fluid/linear_solver/eigen_cg.hpp>
 #include <grainflow/fluid/vans_piso.hpp>
+#include "prescribed_bed.hpp"
 #include <chrono>
 #include <cmath>
 #include <fmt/core.h>
@@ -24,37 +25,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-/// The bed: af = 0.40 with a +-0.05 ripple below 0.1 m, a 1 cm ramp to 1 above; K from Ergun
-/// (d = 3.4 mm) at the superficial velocity. Time-dependent ripple, so d af/dt is exercised.
-template <class Fluid>
-void set_bed(Fluid& fl, double t) {
-    const auto& g = fl.grid();
-    auto& f = fl.fields();
-    const double mu = fl.fluid().viscosity, rho = fl.fluid().density, d = 3.4e-3, us = fl.inlet_velocity();
-    for (Index c = 0; c < g.size(); ++c) {
-        const Vec3 x = g.cell_centre(c);
-        const double ripple = 0.05 * std::sin(60.0 * x.x() + 40.0 * x.y() + 8.0 * t) * std::cos(50.0 * x.z());
-        const double s = std::clamp((x.z() - 0.1) / 0.01, 0.0, 1.0);
-        const double af = (1.0 - s) * (0.40 + ripple) + s * 1.0;
-        f.void_fraction[c] = af;
-        const double k = af < 0.999 ? 150.0 * mu * (1 - af) * (1 - af) / (af * d * d) + 1.75 * rho * (1 - af) * us / (af * d)
-                                    : 0.0;
-        f.exchange_coefficient[c] = k;
-        f.exchange_source[c] = Vec3::Zero();
-    }
-}
-
-template <class Fluid>
-void warm_up(Fluid& fl, int steps, double dt) {
-    set_bed(fl, 0.0);
-    fl.mark_void_fraction_baseline();
-    fl.set_plug_flow();
-    for (int n = 0; n < steps; ++n) {
-        set_bed(fl, fl.time() + dt);
-        fl.step(dt);
-    }
-}
-
 struct Timing {
     double seconds = 0.0, assemble = 0.0, predictor = 0.0, pressure = 0.0;
     int steps = 0;
@@ -65,7 +35,7 @@ template <class Fluid>
 Timing timed_steps(Fluid& fl, int steps, double dt) {
     Timing t;
     for (int n = 0; n < steps; ++n) {
-        set_bed(fl, fl.time() + dt);  // the coupling's work, outside the timed step
+        bench::set_bed(fl, fl.time() + dt);  // the coupling's work, outside the timed step
         const auto t0 = Clock::now();
         const auto& st = fl.step(dt);
         t.seconds += seconds_since(t0);
@@ -112,7 +82,7 @@ int main(int argc, char** argv) {
                    opt.integer("threads"));
 
         fluid::VansPiso<fluid::solvers::Multigrid> mg(grid, water, piso, fluid::solvers::Multigrid(mgs));
-        warm_up(mg, static_cast<int>(opt.integer("warmup")), dt);
+        bench::warm_up(mg, static_cast<int>(opt.integer("warmup")), dt);
         const Timing t = timed_steps(mg, static_cast<int>(opt.integer("steps")), dt);
         const auto& st = mg.last_stats();
         fmt::print("multigrid-pcg ({} levels): {} steps in {:.3f} s = {:.2f} ms/step; pressure iterations per solve "
@@ -159,7 +129,7 @@ int main(int argc, char** argv) {
         }
         if (opt.integer("compare-steps") > 0) {
             fluid::VansPiso<fluid::solvers::EigenCG> cg(grid, water, piso);
-            warm_up(cg, static_cast<int>(opt.integer("warmup")), dt);
+            bench::warm_up(cg, static_cast<int>(opt.integer("warmup")), dt);
             const Timing tc = timed_steps(cg, static_cast<int>(opt.integer("compare-steps")), dt);
             fmt::print("eigen-jacobi-cg as the PISO pressure solver: {:.2f} ms/step, pressure iterations per solve "
                        "{:.2f}\n",

@@ -6,10 +6,12 @@
 #include <grainflow/core/error.hpp>
 #include <mpi.h>
 #include <algorithm>
+#include <array>
 #include <climits>
 #include <cstdio>
 #include <cstring>
 #include <numeric>
+#include <span>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -65,6 +67,16 @@ public:
         const std::vector<T> all = all_gather(v);
         T s{};
         for (const T& x : all) s += x;
+        return s;
+    }
+
+    /// sum_ordered of each of N sums (one gather for all).
+    template <std::size_t N>
+    std::array<double, N> sum_ordered(const std::array<double, N>& v) const {
+        const std::vector<std::array<double, N>> all = all_gather(v);
+        std::array<double, N> s{};
+        for (const auto& x : all)
+            for (std::size_t k = 0; k < N; ++k) s[k] += x[k];
         return s;
     }
 
@@ -148,7 +160,54 @@ public:
         return out;
     }
 
+    /// The halo exchange of slabs stacked in rank order: sends `to_below` to rank `below` and
+    /// `to_above` to rank `above` (-1: no such rank), and receives into `from_above` what rank
+    /// `above` sends down and into `from_below` what rank `below` sends up (a buffer with no
+    /// rank to fill it is left as it is). Every rank passes the same sizes to its neighbours
+    /// (empty spans for a direction not exchanged).
+    template <class T>
+    void shift_halo(std::span<const T> to_below, std::span<const T> to_above, std::span<T> from_below,
+                    std::span<T> from_above, int below, int above) const {
+        static_assert(std::is_trivially_copyable_v<T>);
+        const int b = below < 0 ? MPI_PROC_NULL : below, a = above < 0 ? MPI_PROC_NULL : above;
+        MPI_Sendrecv(to_below.data(), byte_count(to_below.size_bytes()), MPI_BYTE, b, 11, from_above.data(),
+                     byte_count(from_above.size_bytes()), MPI_BYTE, a, 11, comm_, MPI_STATUS_IGNORE);
+        MPI_Sendrecv(to_above.data(), byte_count(to_above.size_bytes()), MPI_BYTE, a, 12, from_below.data(),
+                     byte_count(from_below.size_bytes()), MPI_BYTE, b, 12, comm_, MPI_STATUS_IGNORE);
+    }
+
+    /// gather_to_root into `out` (rank 0: the sum of `counts`, the records each rank sends, in
+    /// rank order), without allocating: for the exchanges a solver repeats.
+    template <class T>
+    void gather_to_root(std::span<const T> mine, const std::vector<int>& counts, std::span<T> out) const {
+        static_assert(std::is_trivially_copyable_v<T>);
+        record_layout<T>(counts);
+        MPI_Gatherv(mine.data(), byte_count(mine.size_bytes()), MPI_BYTE, out.data(), layout_.data(),
+                    layout_.data() + size_, MPI_BYTE, 0, comm_);
+    }
+    /// The inverse: rank q receives its `counts[q]` records of rank 0's `all` (in rank order).
+    template <class T>
+    void scatter_from_root(std::span<const T> all, const std::vector<int>& counts, std::span<T> mine) const {
+        static_assert(std::is_trivially_copyable_v<T>);
+        record_layout<T>(counts);
+        MPI_Scatterv(all.data(), layout_.data(), layout_.data() + size_, MPI_BYTE, mine.data(),
+                     byte_count(mine.size_bytes()), MPI_BYTE, 0, comm_);
+    }
+
 private:
+    /// Byte counts and offsets of `counts` records of T per rank, into layout_.
+    template <class T>
+    void record_layout(const std::vector<int>& counts) const {
+        if (counts.size() != static_cast<std::size_t>(size_)) throw error("a gather or scatter needs one count per rank");
+        layout_.resize(2 * static_cast<std::size_t>(size_));
+        std::size_t at = 0;
+        for (int q = 0; q < size_; ++q) {
+            layout_[q] = byte_count(static_cast<std::size_t>(counts[q]) * sizeof(T));
+            layout_[size_ + q] = byte_count(at);
+            at += static_cast<std::size_t>(layout_[q]);
+        }
+    }
+
     static int byte_count(std::size_t bytes) {
         if (bytes > static_cast<std::size_t>(INT_MAX))
             grainflow::detail::fail("an MPI message of {} bytes exceeds MPI's int count ({}): use more ranks", bytes,
