@@ -14,11 +14,17 @@ target_include_directories(grainflow_bed_program PUBLIC ${CMAKE_CURRENT_SOURCE_D
 
 # Every examples/*.cpp is a program of the same name.
 file(GLOB _programs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(NOT GRAINFLOW_MPI)
+  list(FILTER _programs EXCLUDE REGEX "_mpi\\.cpp$")  # the MPI programs need -DGRAINFLOW_MPI=ON
+endif()
 foreach(src IN LISTS _programs)
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE grainflow::io grainflow::app grainflow_dev_flags)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  if(name MATCHES "_mpi$")
+    target_link_libraries(${name} PRIVATE grainflow::mpi)
+  endif()
 endforeach()
 foreach(name water_bed air_bed)
   target_link_libraries(${name} PRIVATE grainflow_bed_program)

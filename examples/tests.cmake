@@ -264,6 +264,56 @@ add_test(NAME "programs: the repeated settle_bed's packing equals the first's"
 set_tests_properties("programs: the repeated settle_bed's packing equals the first's" PROPERTIES
   FIXTURES_REQUIRED settle_bed_case_run)
 
+# settle_bed_mpi (-DGRAINFLOW_MPI=ON): the same small poured bed on 2 ranks, whose progress line
+# names each rank's particles; its settled bed holds the same 90 beads as settle_bed's at the same
+# holdup (within 2 %: the ranks sum the contact forces in another order, so the pour is not the
+# one-process pour bead for bead).
+if(TARGET settle_bed_mpi)
+  add_test(NAME "programs: settle_bed_mpi settles the small poured bed on 2 ranks"
+           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe $<TARGET_FILE:settle_bed_mpi>
+                   --column-diameter 0.02 --column-height 0.06 --mass-small 0.002 --mass-large 0.002
+                   --out ${_ex_work}/settle_bed_mpi)
+  set_tests_properties("programs: settle_bed_mpi settles the small poured bed on 2 ranks" PROPERTIES
+    FIXTURES_SETUP settle_bed_mpi_run PROCESSORS 2 TIMEOUT 120
+    ENVIRONMENT "OMP_NUM_THREADS=1;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;ASAN_OPTIONS=detect_leaks=0"
+    PASS_REGULAR_EXPRESSION "particles per rank [0-9]+ [0-9]+ \\(load imbalance [0-9.]+\\).*settled 90 particles on 2 ranks")
+  set(_same_bed ${_ex_work}/check_same_bed.cmake)
+  file(WRITE ${_same_bed} [=[
+# A and B are summary.json files of settled beds: the same particle count, holdups within 2 %.
+file(READ "${A}" a)
+file(READ "${B}" b)
+string(JSON na GET "${a}" particles)
+string(JSON nb GET "${b}" particles)
+string(JSON ha GET "${a}" holdup_threshold_rule)
+string(JSON hb GET "${b}" holdup_threshold_rule)
+if(NOT na EQUAL nb)
+  message(FATAL_ERROR "${na} particles against ${nb}")
+endif()
+if(ha GREATER hb)
+  set(hi ${ha})
+  set(lo ${hb})
+else()
+  set(hi ${hb})
+  set(lo ${ha})
+endif()
+# CMake has no floating-point arithmetic: compare hi <= 1.02 lo in parts per million.
+string(REGEX REPLACE "^0\\.([0-9]*)$" "\\1" hi_digits "${hi}000000")
+string(REGEX REPLACE "^0\\.([0-9]*)$" "\\1" lo_digits "${lo}000000")
+string(SUBSTRING "${hi_digits}" 0 6 hi_ppm)
+string(SUBSTRING "${lo_digits}" 0 6 lo_ppm)
+math(EXPR bound "${lo_ppm} * 102 / 100")
+if(hi_ppm GREATER bound)
+  message(FATAL_ERROR "holdups ${ha} and ${hb} differ by more than 2 %")
+endif()
+message(STATUS "${na} particles; holdups ${ha} and ${hb}")
+]=])
+  add_test(NAME "programs: settle_bed_mpi's bed holds settle_bed's 90 beads at its holdup (2 %)"
+           COMMAND ${CMAKE_COMMAND} -DA=${_ex_work}/settle_bed/summary.json -DB=${_ex_work}/settle_bed_mpi/summary.json
+                   -P ${_same_bed})
+  set_tests_properties("programs: settle_bed_mpi's bed holds settle_bed's 90 beads at its holdup (2 %)" PROPERTIES
+    FIXTURES_REQUIRED "settle_bed_run;settle_bed_mpi_run")
+endif()
+
 # The shipped case files (examples/cases/): each passes every check of its program.
 file(GLOB _cases CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cases/*.toml)
 foreach(_case IN LISTS _cases)

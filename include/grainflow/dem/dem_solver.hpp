@@ -422,15 +422,8 @@ private:
     Contacts contacts_;
     int threads_ = 1;
     double rayleigh_ = 0.0;
-    /// Simulated time t = n dt from the step count, not a sum of dt (which drifts: 0.11 s of
-    /// 5e-6 s steps summed is 0.11000000000003962). A step that is the reciprocal of a whole
-    /// number of steps per second (5e-6 s: 200000) divides by that number instead, which gives
-    /// the double nearest the decimal time (0.11, where 22000 x 5e-6 rounds to 0.11000000000000001).
-    double clock_time() const {
-        const double rate = std::round(1.0 / settings_.time_step);
-        const bool whole_rate = rate >= 1.0 && rate < 9.0e15 && std::abs(rate * settings_.time_step - 1.0) < 1e-12;
-        return whole_rate ? static_cast<double>(steps_) / rate : static_cast<double>(steps_) * settings_.time_step;
-    }
+    /// Simulated time from the step count (dem::step_time: n dt, not a sum of dt).
+    double clock_time() const { return step_time(steps_, settings_.time_step); }
     double time_ = 0.0;
     std::uint64_t steps_ = 0;
     DemTimings timings_;

@@ -5,6 +5,7 @@
 #include <grainflow/geometry/column.hpp>
 #include <grainflow/particles/insertion.hpp>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <map>
@@ -95,6 +96,25 @@ inline BedReport bed_report(const particles::ParticleSet& p, const geometry::Col
     return r;
 }
 
+/// What settle() asks of a DEM: the highest particle centre, the mean kinetic energy per
+/// particle, and the report of the bed as it stands. These serve a DemSolver; the DEM over MPI
+/// ranks has its own (parallel/distributed_packing.hpp), found by argument-dependent lookup.
+template <class Solver>
+double highest_centre(const Solver& dem) {
+    const auto& p = dem.particles();
+    double top = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i) top = std::max(top, p.position[i].z());
+    return top;
+}
+template <class Solver>
+double kinetic_energy_per_particle(const Solver& dem) {
+    return dem.particles().kinetic_energy() / static_cast<double>(dem.particles().size());
+}
+template <class Solver>
+BedReport report_of_bed(const Solver& dem) {
+    return bed_report(dem.particles(), dem.column());
+}
+
 /// Settles a DEM system under gravity until the mean kinetic energy per particle falls below the
 /// threshold, checked every `check_interval` after the free-fall time of the highest particle.
 /// `progress(time, ke_per_particle)` is called at each check.
@@ -102,9 +122,7 @@ template <class Solver>
 BedReport settle(Solver& dem, double ke_threshold, double max_time, double check_interval,
                  const std::function<void(double, double)>& progress = {}) {
     auto t0 = std::chrono::steady_clock::now();
-    auto& p = dem.particles();
-    double top = 0.0;
-    for (std::size_t i = 0; i < p.size(); ++i) top = std::max(top, p.position[i].z());
+    const double top = highest_centre(dem);
     const double g = std::max(1e-12, dem.settings().gravity.norm());
     const double fall_time = std::sqrt(2.0 * top / g);
     const auto steps_per_check = std::max<std::uint64_t>(1, std::llround(check_interval / dem.time_step()));
@@ -112,7 +130,7 @@ BedReport settle(Solver& dem, double ke_threshold, double max_time, double check
     double ke = INFINITY;
     while (true) {
         dem.run(steps_per_check);
-        ke = p.kinetic_energy() / static_cast<double>(p.size());
+        ke = kinetic_energy_per_particle(dem);
         if (progress) progress(dem.time(), ke);
         if (dem.time() - start > fall_time && ke < ke_threshold) break;
         if (dem.time() - start > max_time)
@@ -120,7 +138,7 @@ BedReport settle(Solver& dem, double ke_threshold, double max_time, double check
                                         "above the threshold {:.3g} J; raise the time limit or the threshold",
                                         max_time, ke, ke_threshold));
     }
-    BedReport r = bed_report(p, dem.column());
+    BedReport r = report_of_bed(dem);
     r.settle_time = dem.time() - start;
     r.steps = dem.step_count();
     r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -144,34 +162,28 @@ inline particles::ParticleSet insert_layered_binary_bed(const geometry::Column& 
     return p;
 }
 
-/// Builds and settles the layered binary bed of the reference study (or any such bed).
-/// Species 0 are the small particles, species 1 the large ones. With `BedInsertion::pour` the
-/// large particles are poured and settled first, then the small ones onto them; the report's
-/// settle time and steps are those of both pours.
-template <ContactLaw Law = HertzMindlin, RollingResistance Rolling = rolling::ConstantTorque>
-std::pair<particles::ParticleSet, BedReport> layered_binary_bed(
-    const geometry::Column& column, const LayeredBedSpec& spec,
-    const std::function<void(double, double)>& progress = {}) {
-    SpeciesTable<Law, Rolling> species({spec.material, spec.material}, spec.material);
-    DemSettings s;
-    s.time_step = spec.time_step;
-    s.execution.threads = spec.threads;
-    // Settles p and adds the time, steps and wall time to those of the pours before (in r).
+/// Builds the layered binary bed of the reference study (or any such bed) and settles it with
+/// `settle_stage(particles, time_before)`, which settles the particles it is given (a DEM of
+/// them started at simulated time 0; `time_before` is the settling time of the stages before, for
+/// a progress display) and returns them with the stage's report. Species 0 are the small
+/// particles, species 1 the large ones. With `BedInsertion::pour` the large particles are poured
+/// and settled first, then the small ones onto them (two stages); the report's settle time, steps
+/// and wall time are those of both. The returned particles are at rest.
+template <class SettleStage>
+std::pair<particles::ParticleSet, BedReport> layered_binary_bed_with(const geometry::Column& column,
+                                                                     const LayeredBedSpec& spec,
+                                                                     SettleStage&& settle_stage) {
+    // Settles p and adds the time, steps and wall time to those of the stages before (in r).
     auto settled = [&](particles::ParticleSet p, BedReport& r) {
         const BedReport before = r;
-        const double t0 = before.settle_time;
-        DemSolver<Law, Rolling> dem(std::move(p), species, column, s);
-        r = settle(dem, spec.kinetic_energy_threshold, spec.max_settle_time, spec.check_interval,
-                   [&](double t, double ke) {
-                       if (progress) progress(t0 + t, ke);
-                   });
-        r.settle_time += t0;
+        auto [out, stage] = settle_stage(std::move(p), before.settle_time);
+        r = stage;
+        r.settle_time += before.settle_time;
         r.steps += before.steps;
         r.wall_seconds += before.wall_seconds;
-        auto out = dem.particles();
         for (auto& v : out.velocity) v.setZero();
         for (auto& w : out.angular_velocity) w.setZero();
-        return out;
+        return std::move(out);
     };
     BedReport r;
     if (spec.insertion == BedInsertion::lattice) {
@@ -202,6 +214,31 @@ std::pair<particles::ParticleSet, BedReport> layered_binary_bed(
                                   spec.pour_fill_fraction);
     if (n_small > 0) p = settled(std::move(p), r);
     return {std::move(p), r};
+}
+
+/// The DEM settings of a bed's settling: the spec's step and threads.
+inline DemSettings settling_settings(const LayeredBedSpec& spec) {
+    DemSettings s;
+    s.time_step = spec.time_step;
+    s.execution.threads = spec.threads;
+    return s;
+}
+
+/// layered_binary_bed_with a DemSolver settling each stage on this process.
+template <ContactLaw Law = HertzMindlin, RollingResistance Rolling = rolling::ConstantTorque>
+std::pair<particles::ParticleSet, BedReport> layered_binary_bed(
+    const geometry::Column& column, const LayeredBedSpec& spec,
+    const std::function<void(double, double)>& progress = {}) {
+    const SpeciesTable<Law, Rolling> species({spec.material, spec.material}, spec.material);
+    const DemSettings s = settling_settings(spec);
+    return layered_binary_bed_with(column, spec, [&](particles::ParticleSet p, double time_before) {
+        DemSolver<Law, Rolling> dem(std::move(p), species, column, s);
+        BedReport r = settle(dem, spec.kinetic_energy_threshold, spec.max_settle_time, spec.check_interval,
+                             [&](double t, double ke) {
+                                 if (progress) progress(time_before + t, ke);
+                             });
+        return std::pair<particles::ParticleSet, BedReport>{dem.particles(), r};
+    });
 }
 
 }  // namespace grainflow::dem

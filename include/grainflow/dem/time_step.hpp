@@ -2,6 +2,7 @@
 #include <grainflow/core/error.hpp>
 #include <grainflow/particles/material.hpp>
 #include <cmath>
+#include <cstdint>
 
 namespace grainflow::dem {
 
@@ -24,6 +25,16 @@ inline double hertz_contact_time(double effective_youngs, double effective_radiu
                                  double impact_speed) {
     return 2.94328 * hertz_peak_overlap(effective_youngs, effective_radius, effective_mass, impact_speed) /
            impact_speed;
+}
+
+/// Simulated time t = n dt after n steps, not a sum of dt (which drifts: 0.11 s of 5e-6 s steps
+/// summed is 0.11000000000003962). A step that is the reciprocal of a whole number of steps per
+/// second (5e-6 s: 200000) divides by that number instead, which gives the double nearest the
+/// decimal time (0.11, where 22000 x 5e-6 rounds to 0.11000000000000001).
+inline double step_time(std::uint64_t steps, double dt) {
+    const double rate = std::round(1.0 / dt);
+    const bool whole_rate = rate >= 1.0 && rate < 9.0e15 && std::abs(rate * dt - 1.0) < 1e-12;
+    return whole_rate ? static_cast<double>(steps) / rate : static_cast<double>(steps) * dt;
 }
 
 /// Throws when dt exceeds the Rayleigh limit of the softest-and-smallest particle.

@@ -143,6 +143,16 @@ public:
                       MPI_BYTE, comm_);
     }
 
+    /// Rank 0's records on every rank.
+    template <class T>
+    void broadcast(std::vector<T>& v) const {
+        static_assert(std::is_trivially_copyable_v<T>);
+        unsigned long long n = v.size();
+        MPI_Bcast(&n, 1, MPI_UNSIGNED_LONG_LONG, 0, comm_);
+        v.resize(static_cast<std::size_t>(n));
+        MPI_Bcast(v.data(), byte_count(v.size() * sizeof(T)), MPI_BYTE, 0, comm_);
+    }
+
     /// Every rank's records on rank 0, concatenated in rank order (empty on the others).
     template <class T>
     std::vector<T> gather_to_root(const std::vector<T>& mine) const {

@@ -44,10 +44,10 @@ struct ParticleRecord {
     std::uint64_t id;
     std::uint32_t species, coordination_number;
 };
-// record_of and particle_set copy the particle set's fields one by one: a field added to
+// record_of and append copy the particle set's fields one by one: a field added to
 // ParticleSet must be added to the record and to both, or it would not migrate.
 static_assert(particles::ParticleSet::field_count() == 12,
-              "ParticleSet gained or lost a field: carry it in ParticleRecord, record_of and particle_set");
+              "ParticleSet gained or lost a field: carry it in ParticleRecord, record_of and append");
 
 /// A contact history (tangential displacement and the rolling model's vector) as plain numbers.
 struct HistoryRecord {
@@ -124,6 +124,24 @@ public:
 
     const Communicator& communicator() const { return comm_; }
     const BlockDecomposition& decomposition() const { return decomposition_; }
+    const geometry::Column& column() const { return column_; }
+    /// The settings of the local solvers (the skin as chosen for the whole bed).
+    const dem::DemSettings& settings() const { return settings_; }
+    double time_step() const { return settings_.time_step; }
+    /// Simulated time since construction (or as restored), as a DemSolver counts it.
+    double time() const { return dem::step_time(steps_, settings_.time_step); }
+    /// Translational and rotational kinetic energy of the whole bed [J], the ranks' owned
+    /// particles summed in rank order (collective).
+    double kinetic_energy() const {
+        return comm_.sum_ordered(solver_ ? solver_->particles().kinetic_energy(owned_) : 0.0);
+    }
+    /// The highest centre of any particle [m] (collective).
+    double highest_centre() const {
+        double top = -INFINITY;
+        if (solver_)
+            for (std::size_t i = 0; i < owned_; ++i) top = std::max(top, solver_->particles().position[i].z());
+        return comm_.max(top);
+    }
     /// This rank's particles: the first owned_count() of the local solver's (then its ghosts).
     std::size_t owned_count() const { return owned_; }
     std::size_t ghost_count() const { return solver_ ? solver_->particles().size() - owned_ : 0; }
@@ -155,6 +173,16 @@ public:
 
     const DistributedTimings& timings() const { return timings_; }
     void reset_timings() { timings_ = {}; }
+
+    /// Every particle of the bed on every rank, ordered by id, as a particle set (collective).
+    particles::ParticleSet gather_everywhere() const {
+        std::vector<ParticleRecord> all = gather();
+        comm_.broadcast(all);
+        particles::ParticleSet p;
+        p.reserve(all.size());
+        for (const ParticleRecord& r : all) append(p, r);
+        return p;
+    }
 
     /// Every rank's owned particles on rank 0, ordered by id (empty on the others).
     std::vector<ParticleRecord> gather() const {
@@ -317,6 +345,22 @@ private:
         return r;
     }
 
+    /// The record's particle appended to p (record_of's inverse).
+    static void append(particles::ParticleSet& p, const ParticleRecord& r) {
+        p.position.emplace_back(r.x[0], r.x[1], r.x[2]);
+        p.velocity.emplace_back(r.v[0], r.v[1], r.v[2]);
+        p.angular_velocity.emplace_back(r.w[0], r.w[1], r.w[2]);
+        p.force.emplace_back(r.f[0], r.f[1], r.f[2]);
+        p.torque.emplace_back(r.t[0], r.t[1], r.t[2]);
+        p.radius.push_back(r.radius);
+        p.mass.push_back(r.mass);
+        p.inverse_mass.push_back(r.inverse_mass);
+        p.inverse_inertia.push_back(r.inverse_inertia);
+        p.species.push_back(r.species);
+        p.id.push_back(r.id);
+        p.coordination_number.push_back(r.coordination_number);
+    }
+
     static HistoryRecord to_record(const History& h, bool flip) {
         History c = h;
         if (flip) c.flip();
@@ -411,18 +455,7 @@ private:
         p.reserve(owned.size() + ghosts.size());
         held_.clear();
         auto put = [&](const ParticleRecord& r) {
-            p.position.emplace_back(r.x[0], r.x[1], r.x[2]);
-            p.velocity.emplace_back(r.v[0], r.v[1], r.v[2]);
-            p.angular_velocity.emplace_back(r.w[0], r.w[1], r.w[2]);
-            p.force.emplace_back(r.f[0], r.f[1], r.f[2]);
-            p.torque.emplace_back(r.t[0], r.t[1], r.t[2]);
-            p.radius.push_back(r.radius);
-            p.mass.push_back(r.mass);
-            p.inverse_mass.push_back(r.inverse_mass);
-            p.inverse_inertia.push_back(r.inverse_inertia);
-            p.species.push_back(r.species);
-            p.id.push_back(r.id);
-            p.coordination_number.push_back(r.coordination_number);
+            append(p, r);
             held_.emplace_back(r.held[0], r.held[1], r.held[2]);
         };
         for (const auto& r : owned) put(r);

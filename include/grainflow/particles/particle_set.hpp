@@ -126,9 +126,11 @@ struct ParticleSet {
         for (double x : radius) r = std::max(r, x);
         return r;
     }
-    double kinetic_energy() const {
+    double kinetic_energy() const { return kinetic_energy(size()); }
+    /// Translational plus rotational kinetic energy of particles 0 .. count-1 [J].
+    double kinetic_energy(std::size_t count) const {
         double e = 0.0;
-        for (std::size_t i = 0; i < size(); ++i)
+        for (std::size_t i = 0; i < count && i < size(); ++i)
             e += 0.5 * mass[i] * velocity[i].squaredNorm() +
                  0.5 / inverse_inertia[i] * angular_velocity[i].squaredNorm();
         return e;
