@@ -1,6 +1,7 @@
 // settle_bed: builds the layered binary bed (large particles below small ones) and settles it
 // under gravity with no flow; the settled packing starts every fluidization run.
 #include "common/bed_options.hpp"
+#include "common/settled_bed_output.hpp"
 #include <grainflow/app/case_file.hpp>
 #include <grainflow/analysis/bed_height.hpp>
 #include <grainflow/dem/packing.hpp>
@@ -60,35 +61,19 @@ int main(int argc, char** argv) {
         });
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-        // The study's rule: where the cross-section-averaged solids fraction falls through 0.05,
-        // here from the particles' exact volume in 1 mm slabs; the holdup is the solids volume
-        // over the column volume below it (the study's 0.093 m and 0.626).
-        std::vector<double> alpha, z;
-        const double h_rule = analysis::bed_height_of_particles(bed, column, 1e-3, 0.05, alpha, z);
-        const double holdup = h_rule > 0.0 ? bed.total_volume() / (column.cross_section_area() * h_rule) : 0.0;
+        const programs::ThresholdRuleBed rule = programs::threshold_rule_bed(bed, column);
 
         std::filesystem::create_directories(out);
         io::write_text_atomically(out / "case.toml", [&](std::ostream& os) { os << app::case_toml(opt); });
         io::write_packing_csv(out / "packing.csv", bed);
         io::ParticleSeries series(out / "particles");
         series.write(report.settle_time, bed);
-        io::SummaryJson summary;
-        summary.set("particles", report.particles);
-        summary.set("bed_height_m", report.bed_height);
-        summary.set("solid_fraction", report.solid_fraction);
-        summary.set("insertion", opt.text("insertion"));
-        summary.set("bed_height_threshold_rule_m", h_rule);
-        summary.set("holdup_threshold_rule", holdup);
-        summary.set("settle_time_s", report.settle_time);
-        summary.set("dem_steps", report.steps);
-        summary.set("kinetic_energy_per_particle_j", report.kinetic_energy_per_particle);
-        summary.set("wall_seconds", wall);
-        summary.write(out / "summary.json");
+        programs::settled_bed_summary(report, rule, opt, wall).write(out / "summary.json");
         fmt::print("settled {} particles in {:.3f} s simulated ({} steps, {:.1f} s wall): bed height {:.4f} m, "
                    "solid fraction {:.3f} (mean surface); by the study's rule (solids fraction 0.05) {:.4f} m, "
                    "holdup {:.3f}\n",
                    report.particles, report.settle_time, report.steps, wall, report.bed_height, report.solid_fraction,
-                   h_rule, holdup);
+                   rule.height, rule.holdup);
         fmt::print("results in {}: case.toml, packing.csv, particles.h5, particles.xdmf, summary.json\n", out.string());
         return 0;
     });

@@ -6,7 +6,7 @@
 //
 //   mpirun -np 2 build/examples/settle_bed_mpi --out results/settle_bed_mpi
 #include "common/bed_options.hpp"
-#include <grainflow/analysis/bed_height.hpp>
+#include "common/settled_bed_output.hpp"
 #include <grainflow/app/case_file.hpp>
 #include <grainflow/io/atomic_file.hpp>
 #include <grainflow/io/packing_csv.hpp>
@@ -77,32 +77,19 @@ int main(int argc, char** argv) {
         });
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-        // The study's rule, as settle_bed reports it.
-        std::vector<double> alpha, z;
-        const double h_rule = analysis::bed_height_of_particles(bed, column, 1e-3, 0.05, alpha, z);
-        const double holdup = h_rule > 0.0 ? bed.total_volume() / (column.cross_section_area() * h_rule) : 0.0;
+        const programs::ThresholdRuleBed rule = programs::threshold_rule_bed(bed, column);
         if (world.rank() == 0) {
             std::filesystem::create_directories(out);
             io::write_text_atomically(out / "case.toml", [&](std::ostream& os) { os << app::case_toml(opt); });
             io::write_packing_csv(out / "packing.csv", bed);
-            io::SummaryJson summary;
-            summary.set("particles", report.particles);
+            io::SummaryJson summary = programs::settled_bed_summary(report, rule, opt, wall);
             summary.set("ranks", static_cast<std::size_t>(world.size()));
-            summary.set("bed_height_m", report.bed_height);
-            summary.set("solid_fraction", report.solid_fraction);
-            summary.set("insertion", opt.text("insertion"));
-            summary.set("bed_height_threshold_rule_m", h_rule);
-            summary.set("holdup_threshold_rule", holdup);
-            summary.set("settle_time_s", report.settle_time);
-            summary.set("dem_steps", report.steps);
-            summary.set("kinetic_energy_per_particle_j", report.kinetic_energy_per_particle);
-            summary.set("wall_seconds", wall);
             summary.write(out / "summary.json");
             fmt::print("settled {} particles on {} ranks in {:.3f} s simulated ({} steps, {:.1f} s wall): bed height "
                        "{:.4f} m, solid fraction {:.3f} (mean surface); by the study's rule (solids fraction 0.05) "
                        "{:.4f} m, holdup {:.3f}\n",
                        report.particles, world.size(), report.settle_time, report.steps, wall, report.bed_height,
-                       report.solid_fraction, h_rule, holdup);
+                       report.solid_fraction, rule.height, rule.holdup);
             fmt::print("results in {}: case.toml, packing.csv, summary.json\n", out.string());
         }
         return 0;
