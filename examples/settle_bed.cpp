@@ -19,20 +19,13 @@ int main(int argc, char** argv) {
     app::limit_openmp_spinning(argv);  // waiting threads soon sleep: a shared machine
     return app::run_program(argc, argv, [](int argc, char** argv) {
         app::Options opt{"settle_bed", "Builds the layered binary bed and settles it under gravity."};
-        app::add_case_option(opt);
-        programs::add_bed_options(opt);
-        opt.add_double("dt", 5e-6, "DEM time step [s]", {.min = 0.0, .min_open = true, .max = 1e-3});
-        opt.add_double("max-time", 5.0, "give up when not settled after this simulated time [s]",
-                       {.min = 0.0, .min_open = true});
+        programs::add_settling_options(opt);
         opt.add_int("threads", 0, "OpenMP threads (0: all cores)", {.min = 0, .max = 1024});
         opt.add_string("out", "results/settle_bed", "output directory");
         if (!app::parse_with_case(opt, argc, argv)) return 0;
 
         const geometry::Column column = programs::column_from(opt);
-        dem::LayeredBedSpec spec = programs::bed_spec_from(opt);
-        spec.time_step = opt.real("dt");
-        spec.threads = static_cast<int>(opt.integer("threads"));
-        spec.max_settle_time = opt.real("max-time");
+        const dem::LayeredBedSpec spec = programs::settling_spec(opt);
         const std::filesystem::path out = opt.text("out");
 
         const particles::Material& m = spec.material;

@@ -26,11 +26,7 @@ int main(int argc, char** argv) {
     // every rank exits with the same code.
     return parallel::run_on_ranks(world, [&] {
         app::Options opt{"settle_bed_mpi", "Builds the layered binary bed and settles it under gravity over MPI ranks."};
-        app::add_case_option(opt);
-        programs::add_bed_options(opt);
-        opt.add_double("dt", 5e-6, "DEM time step [s]", {.min = 0.0, .min_open = true, .max = 1e-3});
-        opt.add_double("max-time", 5.0, "give up when not settled after this simulated time [s]",
-                       {.min = 0.0, .min_open = true});
+        programs::add_settling_options(opt);
         opt.add_int("threads", 1, "OpenMP threads per rank", {.min = 1, .max = 1024});
         opt.add_string("decomposition", "", "ranks along x, y and z as NX,NY,NZ (default 1,1,<ranks>: slabs along z)");
         opt.add_string("out", "results/settle_bed_mpi", "output directory");
@@ -39,10 +35,7 @@ int main(int argc, char** argv) {
         if (!app::parse_with_case(opt, argc, argv)) return 0;
 
         const geometry::Column column = programs::column_from(opt);
-        dem::LayeredBedSpec spec = programs::bed_spec_from(opt);
-        spec.time_step = opt.real("dt");
-        spec.threads = static_cast<int>(opt.integer("threads"));
-        spec.max_settle_time = opt.real("max-time");
+        const dem::LayeredBedSpec spec = programs::settling_spec(opt);
         const std::filesystem::path out = opt.text("out");
         parallel::SettlingDecomposition cut;
         cut.ranks = opt.text("decomposition").empty() ? parallel::RankGrid{1, 1, world.size()}
