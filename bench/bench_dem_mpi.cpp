@@ -40,13 +40,14 @@ int main(int argc, char** argv) {
         dem::DemSettings s;
         s.time_step = opt.real("dt");
         s.execution.threads = 1;
-        s.skin = opt.real("skin") > 0.0 ? opt.real("skin") : 0.4 * bed.min_radius();
+        s.skin = opt.real("skin") > 0.0 ? opt.real("skin") : parallel::default_skin(bed);
         const parallel::RankGrid ranks = opt.text("decomposition").empty()
                                              ? parallel::RankGrid{1, 1, world.size()}
                                              : parallel::parse_decomposition(opt.text("decomposition"));
         const parallel::RankGrid cells = parallel::parse_decomposition(opt.text("cells"));
         const auto box = column.bounding_box();
-        parallel::BlockDecomposition blocks(ranks, cells, box.lo, box.hi, world.size(), 2.0 * bed.max_radius() + s.skin);
+        parallel::BlockDecomposition blocks(ranks, cells, box.lo, box.hi, world.size(),
+                                            parallel::min_block_thickness(bed, s.skin));
         if (opt.text("cuts") == "particles")
             blocks.balance(bed.position);
         else if (opt.text("cuts") != "cells")

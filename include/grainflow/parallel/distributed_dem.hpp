@@ -49,6 +49,14 @@ struct ParticleRecord {
 static_assert(particles::ParticleSet::field_count() == 12,
               "ParticleSet gained or lost a field: carry it in ParticleRecord, record_of and append");
 
+/// The Verlet skin of a DEM over ranks whose settings give none: 0.4 of the bed's smallest radius.
+inline double default_skin(const particles::ParticleSet& bed) { return 0.4 * bed.min_radius(); }
+/// The thinnest block a decomposition of `bed` may have: the contact cut-off 2 r_max plus the
+/// skin, so that a particle's contacts reach only the neighbouring blocks.
+inline double min_block_thickness(const particles::ParticleSet& bed, double skin) {
+    return 2.0 * bed.max_radius() + skin;
+}
+
 /// A contact history (tangential displacement and the rolling model's vector) as plain numbers.
 struct HistoryRecord {
     double shear[3] = {0, 0, 0}, rolling[3] = {0, 0, 0};
@@ -94,7 +102,7 @@ public:
         if (decomposition_.rank_count() != comm_.size())
             grainflow::detail::fail("the decomposition has {} blocks, but the run has {} ranks", decomposition_.rank_count(),
                                     comm_.size());
-        if (settings_.skin <= 0.0) settings_.skin = 0.4 * all.min_radius();
+        if (settings_.skin <= 0.0) settings_.skin = default_skin(all);
         settings_.sort_every = 0;
         // The ranks check their owned particles together (a rank throwing alone would leave
         // the others waiting); the local solvers do not.

@@ -359,29 +359,44 @@ private:
     int neighbour_below() const { return comm_.rank() > 0 ? comm_.rank() - 1 : -1; }
     int neighbour_above() const { return comm_.rank() + 1 < comm_.size() ? comm_.rank() + 1 : -1; }
 
+    /// Row (j, k) of the slab as the one-rank solver's loops read it: x's row (x padded) and its
+    /// four neighbour rows, a missing one (past the column's wall, floor or lid) standing in as
+    /// the row itself, whose coupling is then zero; and the row's diagonal and couplings.
+    struct Row {
+        double* xc;
+        const double *xs, *xn, *xb, *xt, *d, *ax, *ays, *ayn, *azb, *azt;
+        Index at;  ///< the row's first cell in the slab's arrays
+    };
+    Row row_of(const SlabSystem& a, std::vector<double>& x, int j, int k, const double* zero) const {
+        const Index sy = a.nx, sz = a.layer(), at = sy * j + sz * k;
+        const int kg = a.k0 + k;
+        double* xc = &x[at + sz];
+        return {xc,
+                j > 0 ? xc - sy : xc,
+                j + 1 < a.ny ? xc + sy : xc,
+                kg > 0 ? xc - sz : xc,
+                kg + 1 < a.nz_global ? xc + sz : xc,
+                &a.diag[at],
+                &a.cx[at],
+                j > 0 ? &a.cy[at - sy] : zero,
+                &a.cy[at],
+                kg > 0 ? (k > 0 ? &a.cz[at - sz] : &a.cz_below[at]) : zero,
+                &a.cz[at],
+                at};
+    }
+
     /// y = A x on the slab, x padded (its halos exchanged here): StencilSystem::apply's arithmetic.
     void apply(const SlabSystem& a, std::vector<double>& x, std::span<double> y) const {
         exchange_halo(a, x);
-        const Index sy = a.nx, sz = a.layer();
-        const int ny = a.ny, nx = a.nx;
+        const int nx = a.nx;
         const double* zero = zero_row(a);
 #pragma omp parallel for schedule(static) if (a.size() > 20000) num_threads(threads_)
         for (int k = 0; k < a.nz; ++k)
-            for (int j = 0; j < ny; ++j) {
-                const int kg = a.k0 + k;
-                const Index row = sy * j + sz * k;
-                const double* xc = &x[row + sz];
-                const double* xs = j > 0 ? xc - sy : xc;
-                const double* xn = j + 1 < ny ? xc + sy : xc;
-                const double* xb = kg > 0 ? xc - sz : xc;
-                const double* xt = kg + 1 < a.nz_global ? xc + sz : xc;
-                const double* d = &a.diag[row];
-                const double* ax = &a.cx[row];
-                const double* ays = j > 0 ? &a.cy[row - sy] : zero;
-                const double* ayn = &a.cy[row];
-                const double* azb = kg > 0 ? (k > 0 ? &a.cz[row - sz] : &a.cz_below[row]) : zero;
-                const double* azt = &a.cz[row];
-                double* out = &y[row];
+            for (int j = 0; j < a.ny; ++j) {
+                const Row r = row_of(a, x, j, k, zero);
+                const double *xc = r.xc, *xs = r.xs, *xn = r.xn, *xb = r.xb, *xt = r.xt, *d = r.d, *ax = r.ax,
+                             *ays = r.ays, *ayn = r.ayn, *azb = r.azb, *azt = r.azt;
+                double* out = &y[r.at];
                 for (int i = 0; i < nx; ++i) {
                     double s = d[i] * xc[i] - ays[i] * xs[i] - ayn[i] * xn[i] - azb[i] * xb[i] - azt[i] * xt[i];
                     if (i + 1 < nx) s -= ax[i] * xc[i + 1];
@@ -395,28 +410,18 @@ private:
     /// sweep's arithmetic, the colour from the global layer.
     void gauss_seidel(const SlabSystem& a, std::span<const double> b, std::vector<double>& x, int colour) const {
         exchange_halo(a, x);
-        const int nx = a.nx, ny = a.ny;
-        const Index sy = nx, sz = a.layer();
+        const int nx = a.nx;
         const double* zero = zero_row(a);
 #pragma omp parallel for schedule(static) if (a.size() > 20000) num_threads(threads_)
         for (int k = 0; k < a.nz; ++k)
-            for (int j = 0; j < ny; ++j) {
-                const int kg = a.k0 + k;
-                const Index row = sy * j + sz * k;
-                double* xc = &x[row + sz];
-                const double* xs = j > 0 ? xc - sy : xc;
-                const double* xn = j + 1 < ny ? xc + sy : xc;
-                const double* xb = kg > 0 ? xc - sz : xc;
-                const double* xt = kg + 1 < a.nz_global ? xc + sz : xc;
-                const double* ax = &a.cx[row];
-                const double* ays = j > 0 ? &a.cy[row - sy] : zero;
-                const double* ayn = &a.cy[row];
-                const double* azb = kg > 0 ? (k > 0 ? &a.cz[row - sz] : &a.cz_below[row]) : zero;
-                const double* azt = &a.cz[row];
-                const double* d = &a.diag[row];
-                const double* br = &b[row];
-                const std::uint8_t* act = &a.active[row];
-                for (int i = (colour + j + kg) & 1; i < nx; i += 2) {
+            for (int j = 0; j < a.ny; ++j) {
+                const Row r = row_of(a, x, j, k, zero);
+                double* xc = r.xc;
+                const double *xs = r.xs, *xn = r.xn, *xb = r.xb, *xt = r.xt, *d = r.d, *ax = r.ax, *ays = r.ays,
+                             *ayn = r.ayn, *azb = r.azb, *azt = r.azt;
+                const double* br = &b[r.at];
+                const std::uint8_t* act = &a.active[r.at];
+                for (int i = (colour + j + a.k0 + k) & 1; i < nx; i += 2) {
                     if (!act[i]) continue;
                     double s = br[i] + ays[i] * xs[i] + ayn[i] * xn[i] + azb[i] * xb[i] + azt[i] * xt[i];
                     if (i + 1 < nx) s += ax[i] * xc[i + 1];

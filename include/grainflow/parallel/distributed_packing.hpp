@@ -28,8 +28,8 @@ dem::BedReport report_of_bed(const DistributedDem<Law, Rolling>& dem) {
 }
 
 /// How a bed is cut into blocks for its settling: the ranks per axis and the cell grid the cuts
-/// fall on (blocks at least the contact cut-off plus the skin thick), balanced by the particles
-/// of each stage as it starts.
+/// fall on (blocks at least the contact cut-off plus the skin thick), balanced for each stage by
+/// where its particles will settle (settled_positions_estimate).
 struct SettlingDecomposition {
     RankGrid ranks{1, 1, 1};
     std::array<int, 3> cells{1, 1, 1};
@@ -70,9 +70,9 @@ std::pair<particles::ParticleSet, dem::BedReport> layered_binary_bed(const Commu
     const dem::SpeciesTable<Law, Rolling> species({spec.material, spec.material}, spec.material);
     dem::DemSettings s = dem::settling_settings(spec);
     return dem::layered_binary_bed_with(column, spec, [&](particles::ParticleSet p, double time_before) {
-        s.skin = 0.4 * p.min_radius();  // as DistributedDem would choose, known here for the block check
+        s.skin = default_skin(p);  // DistributedDem's choice, known here for the blocks' check
         const geometry::Box3 box = column.bounding_box();
-        BlockDecomposition blocks(cut.ranks, cut.cells, box.lo, box.hi, comm.size(), 2.0 * p.max_radius() + s.skin);
+        BlockDecomposition blocks(cut.ranks, cut.cells, box.lo, box.hi, comm.size(), min_block_thickness(p, s.skin));
         blocks.balance(settled_positions_estimate(p, column));
         DistributedDem<Law, Rolling> d(comm, blocks, p, species, column, s);
         dem::BedReport r = dem::settle(d, spec.kinetic_energy_threshold, spec.max_settle_time, spec.check_interval,
