@@ -84,6 +84,25 @@ TEST_CASE("run: stop_at ends the call early, and checkpoints are written there a
     CHECK(coupling::steps_per(m2, 0.025) == 3);  // the nearest step count (llround of 2.5)
 }
 
+// A model whose clock did not start at 0 (a bed the DEM settled for 0.005 s before the coupling).
+struct LateClockModel : ClockModel {
+    double time() const { return 0.005 + 0.01 * static_cast<double>(steps); }
+};
+
+TEST_CASE("run: a model whose clock starts after t = 0 still ends at the end time", "[run]") {
+    LateClockModel m;
+    std::vector<std::string> log;
+    Recorder a{"a", 2, &log};
+    const auto last = coupling::run(m, {.end_time = 0.035, .stop_at = 0.025}, a);
+    CHECK(last.step == 2);  // stopped at 0.025 s, two steps from 0.005 s
+    CHECK(last.end_step == 3);
+    CHECK(last.time == Approx(0.025));
+    const auto end = coupling::run(m, {.end_time = 0.035}, a);
+    CHECK(end.step == 3);  // counted from t = 0 it would have run to step 4, 0.045 s
+    CHECK(m.time() == Approx(0.035));
+    CHECK(log == std::vector<std::string>{"astart0", "a2", "aend2", "astart2", "a3", "aend3"});
+}
+
 TEST_CASE("run: an end not after the model's time is refused, naming both", "[run]") {
     ClockModel m;
     m.steps = 5;

@@ -14,7 +14,7 @@
 //
 // Steps are counted from t = 0 (the model's coupling_steps()), so a run continued from a
 // checkpoint observes at the same steps as one that went straight through; the time of a step
-// is the model's.
+// is the model's, and the run ends at the step nearest its end time from the model's time.
 #include <grainflow/core/error.hpp>
 #include <grainflow/coupling/health.hpp>
 #include <fmt/core.h>
@@ -209,14 +209,20 @@ RunPoint plan_run(const Model& model, RunEnd end) {
     at.step = model.coupling_steps();
     at.time = model.time();
     at.end_time = end.end_time;
-    at.end_step = static_cast<std::uint64_t>(std::llround(end.end_time / model.cfd_time_step()));
+    // The steps left are counted from the model's time, not from t = 0: a model whose clock did
+    // not start at 0 (a bed settled by the DEM before the coupling) still ends at end_time.
+    auto step_at = [&](double t) -> std::uint64_t {
+        const long long left = std::llround((t - at.time) / model.cfd_time_step());
+        return left > 0 ? at.step + static_cast<std::uint64_t>(left) : at.step;
+    };
+    at.end_step = step_at(end.end_time);
     if (at.end_step <= at.step)
         grainflow::detail::fail("the end time {} s is not after the model's time {:.6g} s (coupling step {}): give a "
                                 "later end time",
                                 end.end_time, model.time(), at.step);
     at.last_step = at.end_step;
     if (end.stop_at > 0.0) {
-        at.last_step = std::min(at.end_step, static_cast<std::uint64_t>(std::llround(end.stop_at / model.cfd_time_step())));
+        at.last_step = std::min(at.end_step, step_at(end.stop_at));
         if (at.last_step <= at.step)
             grainflow::detail::fail("the stop time {} s is not after the model's time {:.6g} s: give a later time, at "
                                     "most the end time {} s",
@@ -225,7 +231,7 @@ RunPoint plan_run(const Model& model, RunEnd end) {
     return at;
 }
 
-/// Steps `model` from its time to `end` (coupling steps of dt_CFD; the end time rounds to the
+/// Steps `model` from its time to `end` (coupling steps of dt_CFD; the time left rounds to the
 /// nearest step), calling after each step every observer that is due, in the order given.
 /// An exception from the model or an observer (the health check's run_error) leaves the model
 /// in the state it was thrown from. Returns the point of the last step taken.
