@@ -96,9 +96,11 @@ if(GRAINFLOW_NATIVE)
   target_compile_options(grainflow_dev_flags INTERFACE -march=native)
 endif()
 if(GRAINFLOW_SANITIZE)
-  # -O1 keeps the physics tests' run time within the CI budget; the checks are the same.
+  # -O1 keeps the physics tests' run time within the CI budget; the checks are the same. -g1 (line
+  # tables only; it follows the build type's -g, so it wins) keeps the file and line in every
+  # sanitizer report and compiles in about 0.6 of -g's time (test_restart.cpp: 46 s against 77 s).
   target_compile_options(grainflow_dev_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
-    -fno-sanitize-recover=undefined -O1)
+    -fno-sanitize-recover=undefined -O1 -g1)
   target_link_options(grainflow_dev_flags INTERFACE -fsanitize=address,undefined)
 endif()
 
