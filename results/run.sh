@@ -122,12 +122,14 @@ collect() {
             done
         done
         # The coordination-number PDFs of every sample: those every 0.1 s and at the study's PDF
-        # instants (0, 2, 2.2, 16.8 s) only, to keep results/ small.
-        [ -f "$dir/coordination_number.csv" ] && awk -F, 'NR == 1 { print; next }
+        # instants (0, 2, 2.2, 16.8 s) only, to keep results/ small; the per-step pressure drop
+        # every 10th row. A COLLECT list takes either only if it names it.
+        wanted() { [ -z "${COLLECT:-}" ] || case " $(echo $COLLECT) " in *" $1 "*) true ;; *) false ;; esac; }
+        wanted coordination_number.csv && [ -f "$dir/coordination_number.csv" ] && awk -F, 'NR == 1 { print; next }
             { c = $1 * 100; k = int(c + 0.5); if (k % 10 == 0 || k == 220 || k == 1680) print }' \
             "$dir/coordination_number.csv" > "$dest/coordination_number.csv"
         # Every coupling step: decimated to every 10th row (the header kept).
-        [ -f "$dir/pressure_drop.csv" ] && awk 'NR == 1 || NR % 10 == 2' "$dir/pressure_drop.csv" > "$dest/pressure_drop.csv"
+        wanted pressure_drop.csv && [ -f "$dir/pressure_drop.csv" ] && awk 'NR == 1 || NR % 10 == 2' "$dir/pressure_drop.csv" > "$dest/pressure_drop.csv"
         echo "collected $name"
     done < <(lines)
     for medium in water air; do
