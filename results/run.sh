@@ -34,6 +34,12 @@ short_collect_files=${SHORT_COLLECT:-"summary.json timeseries.csv bed_height.csv
     lacey_7p5mm.csv lacey_10mm.csv radial_profile.csv axial_profile.csv species_layers.csv time_average.csv
     contact_force_pdf*.csv drag_force_pdf*.csv"}
 collect_files=${COLLECT:-"$short_collect_files trajectories.csv fluid_velocity_fluctuation.csv mid_plane.csv"}
+# The two per-sample files, decimated when copied (below), go with every run unless a COLLECT
+# list is given, which takes them only if it names them.
+if [ -z "${COLLECT:-}" ]; then
+    short_collect_files="$short_collect_files coordination_number.csv pressure_drop.csv"
+    collect_files="$collect_files coordination_number.csv pressure_drop.csv"
+fi
 
 lines() { grep -v '^#' "$list" | grep -v '^$'; }
 
@@ -117,19 +123,17 @@ collect() {
                 [ -f "$g" ] || continue
                 case "$short:${g##*/}" in
                     1:lacey_*.csv) awk 'NR == 1 || NR % 5 == 2' "$g" > "$dest/${g##*/}" ;;  # every 5th sample
+                    # The coordination-number PDFs of every sample: those every 0.1 s and at the
+                    # study's PDF instants (0, 2, 2.2, 16.8 s) only, to keep results/ small.
+                    *:coordination_number.csv) awk -F, 'NR == 1 { print; next }
+                        { c = $1 * 100; k = int(c + 0.5); if (k % 10 == 0 || k == 220 || k == 1680) print }' \
+                        "$g" > "$dest/${g##*/}" ;;
+                    # Every coupling step: decimated to every 10th row (the header kept).
+                    *:pressure_drop.csv) awk 'NR == 1 || NR % 10 == 2' "$g" > "$dest/${g##*/}" ;;
                     *) cp "$g" "$dest/" ;;
                 esac
             done
         done
-        # The coordination-number PDFs of every sample: those every 0.1 s and at the study's PDF
-        # instants (0, 2, 2.2, 16.8 s) only, to keep results/ small; the per-step pressure drop
-        # every 10th row. A COLLECT list takes either only if it names it.
-        wanted() { [ -z "${COLLECT:-}" ] || case " $(echo $COLLECT) " in *" $1 "*) true ;; *) false ;; esac; }
-        wanted coordination_number.csv && [ -f "$dir/coordination_number.csv" ] && awk -F, 'NR == 1 { print; next }
-            { c = $1 * 100; k = int(c + 0.5); if (k % 10 == 0 || k == 220 || k == 1680) print }' \
-            "$dir/coordination_number.csv" > "$dest/coordination_number.csv"
-        # Every coupling step: decimated to every 10th row (the header kept).
-        wanted pressure_drop.csv && [ -f "$dir/pressure_drop.csv" ] && awk 'NR == 1 || NR % 10 == 2' "$dir/pressure_drop.csv" > "$dest/pressure_drop.csv"
         echo "collected $name"
     done < <(lines)
     for medium in water air; do
