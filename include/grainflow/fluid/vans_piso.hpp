@@ -4,7 +4,9 @@
 #include <grainflow/core/execution.hpp>
 #include <grainflow/core/ordered_sum.hpp>
 #include <grainflow/core/types.hpp>
+#include <grainflow/concepts/fluid_domain.hpp>
 #include <grainflow/fluid/coupling_sources.hpp>
+#include <grainflow/fluid/domain.hpp>
 #include <grainflow/fluid/fields.hpp>
 #include <grainflow/fluid/grid.hpp>
 #include <grainflow/fluid/linear_solver/multigrid.hpp>
@@ -101,11 +103,23 @@ struct PisoSettings {
 /// The solver holds no pointer into itself: it can be moved (a coupled model takes it by value)
 /// and copied when its pressure solver can (Multigrid can; EigenCG, holding Eigen's solver by
 /// pointer, cannot). A moved or copied solver steps bit for bit as the original would.
-template <concepts::LinearSolver PressureSolver = solvers::Multigrid>
+///
+/// `Domain` (fluid/domain.hpp) is the part of the grid it steps: the whole grid (WholeGrid), or
+/// over MPI one slab of cell layers per rank (parallel::GridSlab with parallel::SlabPressureSolver),
+/// each rank updating its own layers and refreshing the one-layer halos it reads (af, d af/dt, K
+/// and S as the step starts; af and pf on the faces; velocities after each colour of a
+/// Gauss-Seidel sweep; fluxes after each predicted flux; the pressure after each solve). The
+/// fields keep the whole grid's shape on every rank, but only the rank's own layers and its halo
+/// are current there. On the whole grid every halo refresh and reduction is nothing, and the step
+/// is the one this solver has always taken, bit for bit.
+template <concepts::LinearSolver PressureSolver = solvers::Multigrid, concepts::FluidDomain Domain = WholeGrid>
 class VansPiso {
 public:
-    VansPiso(Grid grid, FluidProperties fluid, PisoSettings settings = {}, PressureSolver solver = {})
-        : grid_(std::move(grid)), fluid_(fluid), settings_(settings), solver_(std::move(solver)), f_(grid_) {
+    VansPiso(Grid grid, FluidProperties fluid, PisoSettings settings = {}, PressureSolver solver = {},
+             Domain domain = {})
+        : grid_(std::move(grid)), fluid_(fluid), settings_(settings), solver_(std::move(solver)),
+          domain_(std::move(domain)), f_(grid_) {
+        domain_.attach(grid_);
         fluid_.validate();
         settings_.validate();
         settings_.execution = settings_.execution.resolved();
@@ -128,6 +142,8 @@ public:
     /// The threads its loops run on (settings().execution with 0 resolved).
     const ExecutionContext& execution() const { return settings_.execution; }
     PressureSolver& pressure_solver() { return solver_; }
+    /// The cell layers this solver steps and the halo exchanges it makes (fluid/domain.hpp).
+    const Domain& domain() const { return domain_; }
     const StencilSystem& pressure_system() const { return psys_; }
     const std::vector<double>& pressure_rhs() const { return rhs_; }
     double time() const { return time_; }
@@ -194,6 +210,14 @@ public:
             f_.exchange_coefficient[sc] = s.exchange_coefficient[sc];
             f_.exchange_source[sc] = s.exchange_source[sc];
         }
+        // The sources need only be right on this domain's own layers: its halo comes from its
+        // neighbours' (nothing to do on the whole grid).
+        refresh_cells(f_.void_fraction);
+        refresh_cells(f_.void_fraction_old);
+        refresh_cells(f_.exchange_coefficient);
+        static_assert(sizeof(Vec3) == 3 * sizeof(double));
+        domain_.refresh_halo(std::span<double>(f_.exchange_source.data()->data(), 3 * f_.exchange_source.size()),
+                             3 * grid_.layer_size());
         history_ = true;
         return step(dt);
     }
@@ -210,19 +234,25 @@ public:
         stats_.dt = dt;
         uref_ = reference_velocity();
         stats_.reference_velocity = uref_;
-        set_inlet();
+        // The inlet plane's w nodes: on the domain that holds it, and on the one whose halo it is.
+        if (domain_.layer_begin() <= 1) set_inlet();
         auto lap = [t = std::chrono::steady_clock::now()]() mutable {
             const auto now = std::chrono::steady_clock::now();
             const double s = std::chrono::duration<double>(now - t).count();
             t = now;
             return s;
         };
-        for (int d = 0; d < 3; ++d) node_coefficients(d);
+        for (int d = 0; d < 3; ++d) {
+            node_coefficients(d);
+            refresh_nodes(d, comp_[d].afn);
+        }
+        refresh_nodes(2, comp_[2].pf);
         if (settings_.full_viscous_stress) {
             cell_strain();
             for (int d = 0; d < 3; ++d) explicit_stress(d);
         }
         for (int d = 0; d < 3; ++d) assemble(d, dt);
+        refresh_nodes(2, comp_[2].ap);  // the pressure couplings of the top layer need the w node above it
         stats_.assemble_seconds = lap();
         if (settings_.momentum_predictor) predictor();
         stats_.predictor_seconds = lap();
@@ -233,6 +263,7 @@ public:
         const double qref = mass_reference(dt);
         for (int c = 0; c < settings_.correctors; ++c) {
             for (int d = 0; d < 3; ++d) predicted_flux(d);
+            refresh_nodes(2, f_.flux_z);  // the top layer's continuity needs the flux through its lid
             pressure_rhs(dt);
             SolveControl ctl{settings_.pressure_tolerance, scale, settings_.max_pressure_iterations};
             if (c + 1 == settings_.correctors)
@@ -245,8 +276,12 @@ public:
             stats_.pressure[c] = st;
             stats_.pressure_iterations += st.iterations;
             ++stats_.pressure_solves;
-            for (int d = 0; d < 3; ++d) correct(d);
+            for (int d = 0; d < 3; ++d) {
+                correct(d);
+                refresh_nodes(d, f_.velocity(d));  // the next corrector's HbyA reads the neighbours
+            }
         }
+        for (int d = 0; d < 3; ++d) refresh_nodes(d, f_.flux(d));  // the next step's convection
         stats_.pressure_seconds = psec;
         time_ += dt;
         ++steps_;
@@ -256,13 +291,13 @@ public:
         stats_.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         if (stats_.max_courant > settings_.courant_warning) {
             stats_.courant_warning = true;
-            if (!warned_) {
+            if (!warned_ && domain_.lead()) {
                 std::fprintf(stderr,
                              "grainflow warning: fluid Courant number %.3g exceeds %.3g at t = %.6g s; reduce the "
                              "CFD time step\n",
                              stats_.max_courant, settings_.courant_warning, time_);
-                warned_ = true;
             }
+            warned_ = true;
         }
         if (stats_.max_courant > settings_.courant_limit)
             throw run_error(fmt::format("fluid Courant number {:.4g} exceeds the limit {} at t = {} s: reduce the CFD "
@@ -451,6 +486,7 @@ private:
     FluidProperties fluid_;
     PisoSettings settings_;
     PressureSolver solver_;
+    Domain domain_;
     FluidFields f_;
     std::array<Component, 3> comp_;
     StencilSystem psys_;
@@ -473,6 +509,16 @@ private:
     /// it, so that the solver can be moved and copied.
     const CutLattice& lattice(int d) const {
         return d == 0 ? grid_.x_volumes() : d == 1 ? grid_.y_volumes() : grid_.cell_lattice();
+    }
+
+    // The domain's own layers: cells [k_begin(), k_end()); the nodes of component d on
+    // [k_begin(), node_end(d)), which adds the outlet plane of w to the domain holding the top.
+    int k_begin() const { return domain_.layer_begin(); }
+    int k_end() const { return domain_.layer_end(); }
+    int node_end(int d) const { return domain_.layer_end() + (d == 2 && domain_.has_top() ? 1 : 0); }
+    void refresh_cells(std::vector<double>& v) { domain_.refresh_halo(std::span<double>(v), grid_.layer_size()); }
+    void refresh_nodes(int d, std::vector<double>& v) {
+        domain_.refresh_halo(std::span<double>(v), static_cast<Index>(comp_[d].nx) * comp_[d].ny);
     }
 
     void init_component(int d) {
@@ -548,16 +594,18 @@ private:
     }
 
     void check_fields() const {
-        const Index n = grid_.size();
+        const Index first = grid_.layer_size() * k_begin(), n = grid_.layer_size() * k_end();
         bool bad = false;
 #pragma omp parallel for schedule(static) reduction(|| : bad) if (par_) num_threads(threads_)
-        for (Index c = 0; c < n; ++c) {
+        for (Index c = first; c < n; ++c) {
+            if (!grid_.is_open(c)) continue;
             const double af = f_.void_fraction[c], kc = f_.exchange_coefficient[c];
             bad = bad || !(af > 0.0 && af <= 1.0) || !(std::isfinite(kc) && kc >= 0.0) ||
                   !f_.exchange_source[c].allFinite();
         }
-        if (!bad) return;
-        for (Index c = 0; c < n; ++c) {
+        if (!domain_.any(bad)) return;
+        if (!bad) throw error("the fluid fields of another rank are out of range (its message names the cell)");
+        for (Index c = first; c < n; ++c) {
             if (!grid_.is_open(c)) continue;
             const double af = f_.void_fraction[c];
             if (!(af > 0.0 && af <= 1.0)) {
@@ -584,27 +632,31 @@ private:
         double m = std::abs(settings_.inlet_velocity);
         for (int d = 0; d < 3; ++d) {
             const auto& v = f_.velocity(d);
-            const Index n = static_cast<Index>(v.size());
+            const Index layer = static_cast<Index>(comp_[d].nx) * comp_[d].ny;
+            const Index first = layer * k_begin(), n = layer * node_end(d);
 #pragma omp parallel for schedule(static) reduction(max : m) if (par_) num_threads(threads_)
-            for (Index q = 0; q < n; ++q) m = std::max(m, std::abs(v[q]));
+            for (Index q = first; q < n; ++q) m = std::max(m, std::abs(v[q]));
         }
-        return std::max(m, 1e-9);
+        return std::max(domain_.max(m), 1e-9);
     }
 
     /// The flux the global mass balance is measured against: max(|inlet flux|, |sum V d af/dt|).
     double mass_reference(double dt) const {
         double qin = 0.0, store = 0.0;
-        for (int j = 0; j < grid_.ny(); ++j)
-            for (int i = 0; i < grid_.nx(); ++i) qin += f_.flux_z[grid_.face_index(2, i, j, 0)];
-        const Index layer = grid_.layer_size();
+        if (domain_.has_bottom())
+            for (int j = 0; j < grid_.ny(); ++j)
+                for (int i = 0; i < grid_.nx(); ++i) qin += f_.flux_z[grid_.face_index(2, i, j, 0)];
+        qin = domain_.sum(qin);
+        const Index layer = grid_.layer_size(), k0 = k_begin();
         const auto& th = grid_.cell_lattice().area;  // open fraction per (i, j), the same on every layer
         const double vol = grid_.cell_volume() / dt;
-        store = ordered_sum<1>(grid_.nz(), par_, [&](Index k, std::array<double, 1>& s) {
+        store = ordered_sum<1>(k_end() - k0, par_, [&](Index k, std::array<double, 1>& s) {
             for (Index q = 0; q < layer; ++q) {
-                const Index c = q + layer * k;
+                const Index c = q + layer * (k0 + k);
                 s[0] += th[q] * vol * (f_.void_fraction[c] - f_.void_fraction_old[c]);
             }
         }, threads_)[0];
+        store = domain_.sum(store);
         const double q = std::max(std::abs(qin), std::abs(store));
         return q > 0.0 ? q : uref_ * grid_.open_cross_section();
     }
@@ -636,8 +688,9 @@ private:
         auto& c = comp_[d];
         const double area = grid_.face_area(d);
         const auto& vel = f_.velocity(d);
+        const int kb = k_begin(), ke = node_end(d);
 #pragma omp parallel for schedule(static) if (par_) num_threads(threads_)
-        for (int k = 0; k < c.nz; ++k)
+        for (int k = kb; k < ke; ++k)
             for (int j = 0; j < c.ny; ++j)
                 for (int i = 0; i < c.nx; ++i) {
                     const Index n = c.node(i, j, k);
@@ -668,11 +721,12 @@ private:
     /// mean derivative of the face values, and the sum is the divergence the pressure equation sees
     /// (for uniform af).
     void cell_strain() {
-        const int nx = grid_.nx(), ny = grid_.ny(), nz = grid_.nz();
+        const int nx = grid_.nx(), ny = grid_.ny();
         const CutLattice& L = grid_.cell_lattice();
         const double hx = grid_.dx(), hy = grid_.dy(), hz = grid_.dz();
+        const int kb = std::max(0, k_begin() - 1), ke = k_end();
 #pragma omp parallel for schedule(static) if (par_) num_threads(threads_)
-        for (int k = 0; k < nz; ++k)
+        for (int k = kb; k < ke; ++k)
             for (int j = 0; j < ny; ++j)
                 for (int i = 0; i < nx; ++i) {
                     const Index id = grid_.index(i, j, k);
@@ -728,8 +782,9 @@ private:
             sa[e] = st[other[e]];
             sd[e] = st[d];
         }
+        const int kb = k_begin(), ke = node_end(d);
 #pragma omp parallel for schedule(static) if (par_) num_threads(threads_)
-        for (int k = 0; k < c.nz; ++k)
+        for (int k = kb; k < ke; ++k)
             for (int j = 0; j < c.ny; ++j)
                 for (int i = 0; i < c.nx; ++i) {
                     const Index n = c.node(i, j, k);
@@ -789,8 +844,9 @@ private:
         // Faces of each axis per layer of the grid (the stride of a face index in k).
         const Index face_layer[3] = {static_cast<Index>(grid_.nx() + 1) * grid_.ny(),
                                      static_cast<Index>(grid_.nx()) * (grid_.ny() + 1), grid_.layer_size()};
+        const int kb = k_begin(), ke = node_end(d);
 #pragma omp parallel for schedule(static) if (par_) num_threads(threads_)
-        for (int k = 0; k < c.nz; ++k)
+        for (int k = kb; k < ke; ++k)
             for (int j = 0; j < c.ny; ++j)
                 for (int i = 0; i < c.nx; ++i) {
                     const Index n = c.node(i, j, k);
@@ -937,8 +993,9 @@ private:
             auto& c = comp_[d];
             auto& x = f_.velocity(d);
             // b + the old pressure force, fixed during the sweeps (kept in hbya until the correctors).
+            const int kb = k_begin(), ke = node_end(d);
 #pragma omp parallel for schedule(static) if (par_) num_threads(threads_)
-            for (int k = 0; k < c.nz; ++k)
+            for (int k = kb; k < ke; ++k)
                 for (int j = 0; j < c.ny; ++j)
                     for (int i = 0; i < c.nx; ++i) {
                         const Index n = c.node(i, j, k);
@@ -950,7 +1007,7 @@ private:
                 res = 0.0;
                 for (int colour = 0; colour < 2; ++colour) {
 #pragma omp parallel for schedule(static) reduction(max : res) if (par_) num_threads(threads_)
-                    for (int k = 0; k < c.nz; ++k)
+                    for (int k = kb; k < ke; ++k)
                         for (int j = 0; j < c.ny; ++j)
                             for (int i = (colour + j + k) & 1; i < c.nx; i += 2) {
                                 const Index n = c.node(i, j, k);
@@ -959,7 +1016,11 @@ private:
                                 res = std::max(res, std::abs(xn - x[n]));
                                 x[n] = xn;
                             }
+                    // A colour reads only the other colour, so with its halo refreshed between
+                    // the colours a sweep over the domains is the sweep over the whole grid.
+                    refresh_nodes(d, x);
                 }
+                res = domain_.max(res);  // every domain takes the same number of sweeps
                 // |x_new - x_old| of a Gauss-Seidel update is |r| / a_P at the time of the update.
                 if (res <= settings_.velocity_tolerance * uref_) {
                     ++sweep;
@@ -977,8 +1038,9 @@ private:
         auto& c = comp_[d];
         const auto& x = f_.velocity(d);
         auto& phi = f_.flux(d);
+        const int kb = k_begin(), ke = node_end(d);
 #pragma omp parallel for schedule(static) if (par_) num_threads(threads_)
-        for (int k = 0; k < c.nz; ++k)
+        for (int k = kb; k < ke; ++k)
             for (int j = 0; j < c.ny; ++j)
                 for (int i = 0; i < c.nx; ++i) {
                     const Index n = c.node(i, j, k);
@@ -998,8 +1060,9 @@ private:
             const Index n = c.node(i, j, k);
             return c.state[n] == unknown ? c.pf[n] * c.pf[n] / c.ap[n] : 0.0;
         };
+        const int kb = k_begin(), ke = k_end();
 #pragma omp parallel for schedule(static) if (par_) num_threads(threads_)
-        for (int k = 0; k < nz; ++k)
+        for (int k = kb; k < ke; ++k)
             for (int j = 0; j < ny; ++j)
                 for (int i = 0; i < nx; ++i) {
                     const Index id = grid_.index(i, j, k);
@@ -1014,13 +1077,22 @@ private:
                     psys_.diag[id] = coef(0, i, j, k) + coef(0, i + 1, j, k) + coef(1, i, j, k) + coef(1, i, j + 1, k) +
                                      coef(2, i, j, k + 1) + (k > 0 ? coef(2, i, j, k) : 0.0);
                 }
+        // The layer below a slab: its coupling to the slab's first layer (the w nodes there are
+        // the slab's), which the pressure solve over ranks takes as the slab's lower coupling.
+        if (kb > 0)
+            for (int j = 0; j < ny; ++j)
+                for (int i = 0; i < nx; ++i) {
+                    const Index id = grid_.index(i, j, kb - 1);
+                    psys_.cz[id] = psys_.active[id] ? coef(2, i, j, kb) : 0.0;
+                }
     }
 
     void pressure_rhs(double dt) {
-        const int nx = grid_.nx(), ny = grid_.ny(), nz = grid_.nz();
+        const int nx = grid_.nx(), ny = grid_.ny();
         const double vol = grid_.cell_volume();
+        const int kb = k_begin(), ke = k_end();
 #pragma omp parallel for schedule(static) if (par_) num_threads(threads_)
-        for (int k = 0; k < nz; ++k)
+        for (int k = kb; k < ke; ++k)
             for (int j = 0; j < ny; ++j)
                 for (int i = 0; i < nx; ++i) {
                     const Index id = grid_.index(i, j, k);
@@ -1045,8 +1117,9 @@ private:
         auto& c = comp_[d];
         auto& x = f_.velocity(d);
         auto& phi = f_.flux(d);
+        const int kb = k_begin(), ke = node_end(d);
 #pragma omp parallel for schedule(static) if (par_) num_threads(threads_)
-        for (int k = 0; k < c.nz; ++k)
+        for (int k = kb; k < ke; ++k)
             for (int j = 0; j < c.ny; ++j)
                 for (int i = 0; i < c.nx; ++i) {
                     const Index n = c.node(i, j, k);
@@ -1063,26 +1136,27 @@ private:
         double inlet = 0.0, outlet = 0.0;
         for (int j = 0; j < ny; ++j)
             for (int i = 0; i < nx; ++i) {
-                inlet += f_.flux_z[grid_.face_index(2, i, j, 0)];
-                outlet += f_.flux_z[grid_.face_index(2, i, j, nz)];
+                if (domain_.has_bottom()) inlet += f_.flux_z[grid_.face_index(2, i, j, 0)];
+                if (domain_.has_top()) outlet += f_.flux_z[grid_.face_index(2, i, j, nz)];
             }
-        stats_.inlet_flux = inlet;
-        stats_.outlet_flux = outlet;
+        stats_.inlet_flux = domain_.sum(inlet);
+        stats_.outlet_flux = domain_.sum(outlet);
         const double vol = grid_.cell_volume();
         auto storage = [&](int i, int j, Index c) {
             return grid_.open_fraction(i, j) * vol * (f_.void_fraction[c] - f_.void_fraction_old[c]) / dt;
         };
-        // The storage summed in thread order (reproducible: core/ordered_sum.hpp).
-        const double store = ordered_sum<1>(nz, par_, [&](Index k, std::array<double, 1>& s) {
+        // The storage summed in thread order (reproducible: core/ordered_sum.hpp), then in domain order.
+        const int cb = k_begin(), ce = k_end();
+        const double store = domain_.sum(ordered_sum<1>(ce - cb, par_, [&](Index k, std::array<double, 1>& s) {
             for (int j = 0; j < ny; ++j)
                 for (int i = 0; i < nx; ++i) {
-                    const Index c = grid_.index(i, j, static_cast<int>(k));
+                    const Index c = grid_.index(i, j, cb + static_cast<int>(k));
                     if (psys_.active[c]) s[0] += storage(i, j, c);
                 }
-        }, threads_)[0];
+        }, threads_)[0]);
         double maxdiv = 0.0;
 #pragma omp parallel for schedule(static) reduction(max : maxdiv) if (par_) num_threads(threads_)
-        for (int k = 0; k < nz; ++k)
+        for (int k = cb; k < ce; ++k)
             for (int j = 0; j < ny; ++j)
                 for (int i = 0; i < nx; ++i) {
                     const Index c = grid_.index(i, j, k);
@@ -1093,15 +1167,16 @@ private:
                     maxdiv = std::max(maxdiv, std::abs(div + storage(i, j, c)));
                 }
         stats_.storage_rate = store;
-        stats_.max_divergence = maxdiv / (uref_ * grid_.face_area(2));
+        stats_.max_divergence = domain_.max(maxdiv) / (uref_ * grid_.face_area(2));
         double co = 0.0;
         for (int d = 0; d < 3; ++d) {
             auto& c = comp_[d];
             const auto& x = f_.velocity(d);
             const double h = grid_.spacing(d);
             const int gnz = grid_.nz();
+            const int kb = k_begin(), ke = node_end(d);
 #pragma omp parallel for schedule(static) reduction(max : co) if (par_) num_threads(threads_)
-            for (int k = 0; k < c.nz; ++k)
+            for (int k = kb; k < ke; ++k)
                 for (int j = 0; j < c.ny; ++j)
                     for (int i = 0; i < c.nx; ++i) {
                         const Index m = c.node(i, j, k);
@@ -1117,8 +1192,9 @@ private:
                         const bool outlet = d == 2 && k == gnz;
                         c.gradp[m] = pressure_difference(d, i, j, k) / (outlet ? 0.5 * h : h);
                     }
+            refresh_nodes(d, c.gradp);  // the particles near the slab's faces read them
         }
-        stats_.max_courant = co;
+        stats_.max_courant = domain_.max(co);
     }
 
     /// Trilinear interpolation of a staggered nodal array of component d at x.

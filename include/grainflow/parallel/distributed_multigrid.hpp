@@ -45,11 +45,17 @@ struct SlabSystem {
 
     /// Layers [k_begin, k_end) of the whole system `a`.
     static SlabSystem cut(const fluid::StencilSystem& a, int k_begin, int k_end) {
+        SlabSystem s;
+        s.cut_from(a, k_begin, k_end);
+        return s;
+    }
+    /// cut into this slab, keeping its memory (a fluid solver cuts its system at every step).
+    void cut_from(const fluid::StencilSystem& a, int k_begin, int k_end) {
         if (k_begin < 0 || k_end > a.nz || k_end <= k_begin)
             grainflow::detail::fail("a slab of layers [{}, {}) does not fit a system of {} layers: each rank needs "
                                     "at least one layer, and the slabs must lie in 0 .. {}",
                                     k_begin, k_end, a.nz, a.nz);
-        SlabSystem s;
+        SlabSystem& s = *this;
         s.nx = a.nx, s.ny = a.ny, s.nz = k_end - k_begin, s.k0 = k_begin, s.nz_global = a.nz;
         const Index l = s.layer(), from = l * k_begin, to = l * k_end;
         auto take = [&](const auto& v, auto& out) { out.assign(v.begin() + from, v.begin() + to); };
@@ -60,7 +66,6 @@ struct SlabSystem {
         take(a.active, s.active);
         s.cz_below.assign(static_cast<std::size_t>(l), 0.0);
         if (k_begin > 0) std::copy(a.cz.begin() + from - l, a.cz.begin() + from, s.cz_below.begin());
-        return s;
     }
 };
 
