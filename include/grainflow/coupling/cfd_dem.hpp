@@ -6,6 +6,7 @@
 #include <grainflow/core/execution.hpp>
 #include <grainflow/core/ordered_sum.hpp>
 #include <grainflow/core/state.hpp>
+#include <grainflow/coupling/phase_exchange.hpp>
 #include <grainflow/coupling/void_fraction/mapping.hpp>
 #include <grainflow/dem/dem_solver.hpp>
 #include <grainflow/fluid/coupling_sources.hpp>
@@ -64,6 +65,12 @@ struct CouplingSettings {
     /// switched on at several Umf lifts a settled bed as a plug that strikes the lid; a ramp
     /// lets it bubble from the start, as an operator opens the valve.
     double inlet_ramp_time = 0.0;
+
+    /// Us at time t: the superficial velocity, ramped over `inlet_ramp_time` from t = 0.
+    double inlet_velocity_at(double t) const {
+        return inlet_ramp_time > 0.0 && t < inlet_ramp_time ? superficial_velocity * (t / inlet_ramp_time)
+                                                             : superficial_velocity;
+    }
 
     void validate() const {
         require_in_range("superficial velocity", superficial_velocity, 0.0, 100.0, false,
@@ -227,10 +234,7 @@ public:
     }
 
     /// Us at time t: the superficial velocity, ramped over `inlet_ramp_time` from t = 0.
-    double inlet_velocity_at(double t) const {
-        const double us = settings_.superficial_velocity, ramp = settings_.inlet_ramp_time;
-        return ramp > 0.0 && t < ramp ? us * (t / ramp) : us;
-    }
+    double inlet_velocity_at(double t) const { return settings_.inlet_velocity_at(t); }
 
     /// One coupling step: mapping, one CFD step, fluid forces, Nc DEM steps.
     void step() {
@@ -287,25 +291,13 @@ private:
         sample_fluid_velocity();
         if constexpr (MixtureDragClosure<Drag>) {
             // A closure for size mixtures also reads the Sauter mean diameter of the particle's
-            // cells, through the same weights as af. Monodisperse closures (the study's Di
-            // Felice) never instantiate this branch: their arithmetic is the loop below as is.
+            // cells, through the same weights as af.
             mapping_.map_sauter_diameter(p);
             d32_at_particle_.resize(n);
             mapping_.template sample_at_particles<double>(mapping_.sauter_diameter(), d32_at_particle_);
-#pragma omp parallel for schedule(static) num_threads(dem_.threads())
-            for (std::size_t i = 0; i < n; ++i) {
-                const double af = std::clamp(af_at_particle_[i], alpha_min, 1.0);
-                const Vec3 slip = fluid_at_particle_[i] - p.velocity[i];
-                beta_[i] = drag_.beta(medium_, 2.0 * p.radius[i], af, slip.norm(), d32_at_particle_[i]);
-            }
-        } else {
-#pragma omp parallel for schedule(static) num_threads(dem_.threads())
-            for (std::size_t i = 0; i < n; ++i) {
-                const double af = std::clamp(af_at_particle_[i], alpha_min, 1.0);
-                const Vec3 slip = fluid_at_particle_[i] - p.velocity[i];
-                beta_[i] = drag_.beta(medium_, 2.0 * p.radius[i], af, slip.norm());
-            }
         }
+        coupling::drag_coefficients(drag_, medium_, p, n, af_at_particle_, fluid_at_particle_, d32_at_particle_,
+                                    alpha_min, beta_, dem_.threads());
         mapping_.map_exchange(p, beta_);
     }
 
@@ -355,7 +347,8 @@ private:
                 rate_.assign(nc, 0.0);
                 break;
             case VoidFractionRate::solid_continuity:
-                solid_continuity_rate(rate_);
+                coupling::solid_continuity_rate(fluid_.grid(), mapping_.void_fraction(), mapping_.particle_velocity(),
+                                                rate_, 0, fluid_.grid().nz());
                 break;
         }
     }
@@ -367,10 +360,8 @@ private:
     void advance_fluid() {
         const double dt = cfd_time_step();
         const auto& last = fluid_.last_stats();
-        const double predicted = last.dt > 0.0 ? last.max_courant * dt / last.dt : 0.0;
-        int sub = 1;
-        if (predicted > settings_.max_courant)
-            sub = std::min(settings_.max_fluid_substeps, static_cast<int>(std::ceil(predicted / settings_.max_courant)));
+        const int sub =
+            coupling::fluid_substeps(dt, last.max_courant, last.dt, settings_.max_courant, settings_.max_fluid_substeps);
         // The inlet during this step: Us at its end (the ramp reaches Us at ramp time).
         const fluid::CouplingSources sources{mapping_.void_fraction(), rate_, mapping_.exchange_coefficient(),
                                              mapping_.exchange_source(), inlet_velocity_at(dem_.time() + dt)};
@@ -385,41 +376,6 @@ private:
         timings_.fluid_substeps += static_cast<std::uint64_t>(sub);
     }
 
-    /// d af/dt = div((1 - af) U_s) per open cell (1/s): the outward solid flux through each
-    /// open face, with face values the mean of the two cells, over the cell's open volume. Walls,
-    /// inlet and outlet pass no solid, so the rates sum to zero over the column.
-    void solid_continuity_rate(std::vector<double>& rate) const {
-        const auto& grid = fluid_.grid();
-        const auto af = mapping_.void_fraction();
-        const auto us = mapping_.particle_velocity();
-        const int nx = grid.nx(), ny = grid.ny(), nz = grid.nz();
-        rate.assign(static_cast<std::size_t>(grid.size()), 0.0);
-        const double area[3] = {grid.face_area(0), grid.face_area(1), grid.face_area(2)};
-        for (int k = 0; k < nz; ++k)
-            for (int j = 0; j < ny; ++j)
-                for (int i = 0; i < nx; ++i) {
-                    const Index c = grid.index(i, j, k);
-                    if (!grid.is_open(c)) continue;
-                    const auto sc = static_cast<std::size_t>(c);
-                    const int next[3][3] = {{i + 1, j, k}, {i, j + 1, k}, {i, j, k + 1}};
-                    for (int a = 0; a < 3; ++a) {
-                        const int ni = next[a][0], nj = next[a][1], nk = next[a][2];
-                        if (ni >= nx || nj >= ny || nk >= nz) continue;
-                        const Index n = grid.index(ni, nj, nk);
-                        if (!grid.is_open(n)) continue;
-                        const double open = a == 2 ? std::min(grid.open_fraction(i, j), grid.open_fraction(ni, nj))
-                                                   : grid.face_fraction(a, a == 0 ? i + 1 : i, a == 1 ? j + 1 : j);
-                        if (open <= 0.0) continue;
-                        const auto sn = static_cast<std::size_t>(n);
-                        const double flux = 0.5 * ((1.0 - af[sc]) * us[sc][a] + (1.0 - af[sn]) * us[sn][a]) * open * area[a];
-                        rate[sc] += flux;
-                        rate[sn] -= flux;
-                    }
-                }
-        for (Index c = 0; c < grid.size(); ++c)
-            if (grid.is_open(c)) rate[static_cast<std::size_t>(c)] /= grid.open_volume(c);
-    }
-
     /// Step 4: forces on the particles from the new fluid fields, held for the next Nc DEM steps.
     void apply_fluid_forces() {
         const auto& p = dem_.particles();
@@ -429,27 +385,11 @@ private:
         const double rho_f = medium_.density;
         sample_fluid_velocity();
         sample_pressure_gradient();
-        // The fluid forces, and the sums of the exchange balance in thread order (reproducible).
-        const auto sums = ordered_sum<7>(
-            static_cast<Index>(n), true,
-            [&](Index ii, std::array<double, 7>& s) {
-                const auto i = static_cast<std::size_t>(ii);
-                const double volume = sphere_volume(p.radius[i]);
-                const Vec3 drag = beta_[i] * (fluid_at_particle_[i] - p.velocity[i]);
-                drag_force_[i] = drag;
-                const Vec3 total = drag - volume * gradp_at_particle_[i] - rho_f * volume * g;
-                // Held by the DEM over the next Nc steps; its change goes into the DEM's current
-                // force at once, so the next half-kick of velocity Verlet already sees it.
-                dem_.set_external_force(i, total);
-                s[0] += drag.x();
-                s[1] += drag.y();
-                s[2] += drag.z();
-                s[3] += beta_[i];
-                s[4] += beta_[i] * p.velocity[i].x();
-                s[5] += beta_[i] * p.velocity[i].y();
-                s[6] += beta_[i] * p.velocity[i].z();
-            },
-            dem_.threads());
+        // Each total is held by the DEM over the next Nc steps; its change goes into the DEM's
+        // current force at once, so the next half-kick of velocity Verlet already sees it.
+        const auto sums = coupling::fluid_forces(
+            p, n, beta_, fluid_at_particle_, gradp_at_particle_, rho_f, g, drag_force_,
+            [this](std::size_t i, const Vec3& total) { dem_.set_external_force(i, total); }, dem_.threads());
         balance_.drag_on_particles = {sums[0], sums[1], sums[2]};
         balance_.beta_particles = sums[3];
         balance_.source_particles = {sums[4], sums[5], sums[6]};
@@ -457,19 +397,11 @@ private:
         const auto& grid = fluid_.grid();
         const auto& f = fluid_.fields();
         if (settings_.fluid_sampling != FluidSampling::mapping_weights) fluid_.cell_velocities(cell_velocity_);
-        Vec3 on_fluid = Vec3::Zero(), sc = Vec3::Zero();
-        double kc = 0.0;
-        for (Index c = 0; c < grid.size(); ++c) {
-            const double v = grid.open_volume(c);
-            if (v <= 0.0) continue;
-            const auto sc_ = static_cast<std::size_t>(c);
-            on_fluid -= v * (f.exchange_coefficient[sc_] * cell_velocity_[sc_] - f.exchange_source[sc_]);
-            kc += v * f.exchange_coefficient[sc_];
-            sc += v * f.exchange_source[sc_];
-        }
-        balance_.drag_on_fluid = on_fluid;
-        balance_.beta_cells = kc;
-        balance_.source_cells = sc;
+        const CellExchange cells =
+            coupling::cell_exchange(grid, f.exchange_coefficient, f.exchange_source, cell_velocity_, 0, grid.size());
+        balance_.drag_on_fluid = cells.drag_on_fluid;
+        balance_.beta_cells = cells.beta;
+        balance_.source_cells = cells.source;
     }
 
     Dem dem_;
