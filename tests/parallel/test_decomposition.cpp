@@ -3,6 +3,7 @@
 // work. Pure arithmetic: these run without MPI.
 #include <catch2/catch.hpp>
 #include <grainflow/parallel/decomposition.hpp>
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -110,4 +111,22 @@ TEST_CASE("balanced slabs share a bed in a tall column evenly and stay thick eno
         for (int c = 0; c < ranks; ++c) CHECK(d.cell_end(c)[2] - d.cell_begin(c)[2] >= 3);
         CHECK(d.cell_end(ranks - 1)[2] == 105);
     }
+}
+
+TEST_CASE("slabs balanced by the work of each layer", "[parallel]") {
+    // A coupled step's work: the bed's 40 lowest layers cost 4 units each (particles and fluid),
+    // the 65 layers above them 1 (fluid only): 225 units, so two ranks cut where 112.5 is reached
+    // (layer 28: 28 x 4 = 112), three at 75 and 150 (layers 18 and 37: 72 and 148).
+    std::vector<double> work(105, 1.0);
+    std::fill(work.begin(), work.begin() + 40, 4.0);
+    auto two = paper_grid({1, 1, 2}, 2, 0.0086);
+    two.balance_layers(2, work);
+    CHECK(two.cell_end(0)[2] == 28);
+    auto three = paper_grid({1, 1, 3}, 3, 0.0086);
+    three.balance_layers(2, work);
+    CHECK(three.cell_end(0)[2] == 18);
+    CHECK(three.cell_end(1)[2] == 37);
+    CHECK(three.cell_end(2)[2] == 105);
+    // The work of every layer of the axis, no fewer.
+    CHECK_THROWS_WITH(two.balance_layers(2, std::vector<double>(104, 1.0)), Catch::Contains("the grid has 105"));
 }

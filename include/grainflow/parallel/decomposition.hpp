@@ -107,25 +107,38 @@ public:
     /// tall column then gets slabs through the bed instead of most ranks over empty fluid.
     BlockDecomposition& balance(std::span<const Vec3> positions) {
         for (int a = 0; a < 3; ++a) {
-            const int p = ranks_[a], n = cells_[a], m = min_cells_[a];
-            if (p == 1) continue;
-            std::vector<std::size_t> per_layer(static_cast<std::size_t>(n), 0);
-            for (const Vec3& x : positions) ++per_layer[static_cast<std::size_t>(cell_along(a, x[a]))];
-            std::vector<int>& st = starts_[a];
-            std::size_t seen = 0;
-            int k = 0;
-            for (int c = 1; c < p; ++c) {
-                const double share = static_cast<double>(positions.size()) * c / p;
-                // The first layer boundary at or past this block's share, within the room the
-                // blocks before and after it need.
-                while (k < n && static_cast<double>(seen + per_layer[static_cast<std::size_t>(k)]) <= share)
-                    seen += per_layer[static_cast<std::size_t>(k++)];
-                const int lo = st[c - 1] + m, hi = n - (p - c) * m;
-                const int cut = std::clamp(k, lo, hi);
-                while (k < cut) seen += per_layer[static_cast<std::size_t>(k++)];
-                while (k > cut) seen -= per_layer[static_cast<std::size_t>(--k)];
-                st[c] = cut;
-            }
+            if (ranks_[a] == 1) continue;
+            std::vector<double> per_layer(static_cast<std::size_t>(cells_[a]), 0.0);
+            for (const Vec3& x : positions) per_layer[static_cast<std::size_t>(cell_along(a, x[a]))] += 1.0;
+            balance_layers(a, per_layer);
+        }
+        return *this;
+    }
+
+    /// Moves the cuts along `axis` so that each block holds about an equal share of the work
+    /// `cost[k]` of cell layer k (any unit, >= 0; e.g. a coupled model's particles and cells per
+    /// layer, each at its cost), keeping every block at least as thick as the checks asked.
+    BlockDecomposition& balance_layers(int axis, std::span<const double> cost) {
+        const int p = ranks_[axis], n = cells_[axis], m = min_cells_[axis];
+        if (cost.size() != static_cast<std::size_t>(n))
+            grainflow::detail::fail("a balance along axis {} got the work of {} cell layers; the grid has {}", axis,
+                                    cost.size(), n);
+        if (p == 1) return *this;
+        double total = 0.0;
+        for (double c : cost) total += c;
+        std::vector<int>& st = starts_[axis];
+        double seen = 0.0;
+        int k = 0;
+        for (int c = 1; c < p; ++c) {
+            const double share = total * c / p;
+            // The first layer boundary at or past this block's share, within the room the
+            // blocks before and after it need.
+            while (k < n && seen + cost[static_cast<std::size_t>(k)] <= share) seen += cost[static_cast<std::size_t>(k++)];
+            const int lo = st[c - 1] + m, hi = n - (p - c) * m;
+            const int cut = std::clamp(k, lo, hi);
+            while (k < cut) seen += cost[static_cast<std::size_t>(k++)];
+            while (k > cut) seen -= cost[static_cast<std::size_t>(--k)];
+            st[c] = cut;
         }
         return *this;
     }

@@ -166,6 +166,31 @@ public:
     /// The local solver (none on a rank that owns no particle).
     const Solver* local_solver() const { return solver_ ? &*solver_ : nullptr; }
 
+    /// The rank's particles, its owned ones first, then its ghosts (none on a rank that owns none).
+    const particles::ParticleSet& local_particles() const { return solver_ ? solver_->particles() : no_particles_; }
+    /// Holds force f on owned particle i (local index < owned_count()) at every step, as
+    /// DemSolver::set_external_force (a coupled model's fluid force); it migrates with the particle.
+    void set_external_force(std::size_t i, const Vec3& f) {
+        if (i >= owned_)
+            grainflow::detail::fail("particle {} of this rank is not one it owns (it owns {}): only owned particles "
+                                    "take external forces",
+                                    i, owned_);
+        solver_->set_external_force(i, f);
+    }
+    /// The ghosts take their owners' positions, velocities and spins now. A run refreshes them
+    /// after each drift, before the owners' second half-kick: a coupled model, which maps the
+    /// ghosts' velocities into the fluid, refreshes them once more before it does (collective).
+    void refresh_ghost_state() { refresh_ghosts(); }
+    /// values[i] of every ghost i (indexed as local_particles()) set to its owner's (collective):
+    /// a per-particle quantity that only the owner can compute, such as the drag coefficient.
+    void share_with_ghosts(std::span<double> values) {
+        clear_rows(value_out_, static_cast<std::size_t>(comm_.size()));
+        for (std::size_t q = 0; q < value_out_.size(); ++q)
+            for (std::uint32_t i : ghost_send_[q]) value_out_[q].push_back(values[i]);
+        comm_.all_to_all_known(value_out_, ghost_counts_, value_in_);
+        for (std::size_t k = 0; k < value_in_.size(); ++k) values[ghost_recv_[k]] = value_in_[k];
+    }
+
     /// The largest owned count over the mean: 1 for a balanced decomposition (collective: every
     /// rank calls it).
     double load_imbalance() const {
@@ -673,6 +698,9 @@ private:
     std::vector<std::vector<PairRecord>> move_pairs_out_;
     std::vector<std::vector<GhostState>> refresh_out_;
     std::vector<GhostState> refresh_in_;
+    std::vector<std::vector<double>> value_out_;
+    std::vector<double> value_in_;
+    particles::ParticleSet no_particles_;
     std::vector<ParticleRecord> ghosts_, arrived_;
     std::vector<HistoryRecord> arrived_walls_;
     std::vector<PairRecord> arrived_pairs_;

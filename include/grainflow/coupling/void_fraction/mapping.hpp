@@ -1,4 +1,5 @@
 #pragma once
+#include <grainflow/concepts/fluid_domain.hpp>
 #include <grainflow/concepts/void_fraction.hpp>
 #include <grainflow/core/error.hpp>
 #include <grainflow/core/execution.hpp>
@@ -418,6 +419,17 @@ public:
     }
     std::span<const double> open_volume() const { return open_volume_; }
 
+    /// Over MPI ranks (parallel/distributed_cfd_dem.hpp): af and the mean particle velocity of
+    /// the last map_volume on the domain's halo layers replaced by those of the ranks owning the
+    /// layers, which mapped every particle reaching them (their own and their ghosts).
+    template <concepts::FluidDomain Domain>
+    void refresh_halo(const Domain& domain) {
+        static_assert(sizeof(Vec3) == 3 * sizeof(double));
+        const Index layer = grid_.layer_size();
+        domain.refresh_halo(std::span<double>(af_), layer);
+        domain.refresh_halo(std::span<double>(mean_velocity_.data()->data(), 3 * mean_velocity_.size()), 3 * layer);
+    }
+
     /// The parts of particle i from the last map_volume.
     std::span<const SubVolume> parts(std::size_t i) const { return {parts_.data() + offset_[i], count_[i]}; }
 
@@ -444,7 +456,7 @@ public:
 
 private:
     void ensure_capacity(std::size_t n) {
-        if (volume_.size() < n) {
+        if (volume_.size() < n || offset_.empty()) {  // offset_ has n + 1 entries, even for no particle
             // Grow by half again so that a slowly growing bed does not reallocate every step.
             const std::size_t m = std::max(n, volume_.size() + volume_.size() / 2);
             volume_.resize(m);

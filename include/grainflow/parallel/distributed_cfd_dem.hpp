@@ -1,0 +1,259 @@
+#pragma once
+// The CFD-DEM model over MPI ranks: the study's coupling step (coupling/cfd_dem.hpp) with the
+// particles of parallel::DistributedDem and the fluid of fluid::VansPiso on parallel::GridSlab,
+// both cut by one decomposition along z, so that the mapping and the fluid forces stay on a rank.
+//
+// One coupling step on every rank:
+//  1. the ghosts take their owners' state (the owners' last half-kick included);
+//  2. the rank's particles, owned and ghosts, are mapped onto the grid: on the rank's own layers
+//     that is every particle that reaches them (a share reaches at most one layer beyond its
+//     owner's slab, checked, and the ghosts reach further); af and the mean particle velocity of
+//     the halo layers then come from the ranks owning them;
+//  3. d af/dt of the own layers; af, the fluid velocity (cell values, halos refreshed) at the
+//     owned particles; their drag coefficients, which the ghosts take from their owners; K and
+//     S mapped from owned particles and ghosts;
+//  4. one PISO step over the ranks (sub-stepped as the one-rank model);
+//  5. the fluid forces on the owned particles, held by the DEM, which carries them when a
+//     particle migrates; the exchange balance summed per rank, then in rank order;
+//  6. Nc DEM steps over the ranks.
+// Against the one-rank model the step differs only in the order of sums (contacts, mapping,
+// pressure dot products): to rounding (tests/mpi/test_distributed_cfd_dem.cpp).
+#include <grainflow/concepts/drag_closure.hpp>
+#include <grainflow/concepts/void_fraction.hpp>
+#include <grainflow/core/error.hpp>
+#include <grainflow/coupling/cfd_dem.hpp>
+#include <grainflow/coupling/phase_exchange.hpp>
+#include <grainflow/coupling/void_fraction/mapping.hpp>
+#include <grainflow/fluid/vans_piso.hpp>
+#include <grainflow/media.hpp>
+#include <grainflow/parallel/distributed_dem.hpp>
+#include <grainflow/parallel/grid_slab.hpp>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <span>
+#include <utility>
+#include <vector>
+
+namespace grainflow::parallel {
+
+template <dem::ContactLaw Law, dem::RollingResistance Rolling, coupling::DragClosure Drag,
+          coupling::VoidFractionScheme Scheme>
+class DistributedCfdDem {
+public:
+    using Dem = DistributedDem<Law, Rolling>;
+    using Fluid = fluid::VansPiso<SlabPressureSolver, GridSlab>;
+    using Mapping = coupling::void_fraction::ParticleMapping<Scheme>;
+    static_assert(!coupling::MixtureDragClosure<Drag>,
+                  "a drag closure of size mixtures (it reads the cells' Sauter mean diameter) is not supported over "
+                  "ranks yet: use the one-rank model");
+
+    /// The DEM and the fluid over the ranks, both built outside on the same decomposition along
+    /// z (GridSlab::of(comm, dem.decomposition()) for the fluid's slab); the fluid's density and
+    /// viscosity are the medium's.
+    DistributedCfdDem(Dem dem, Fluid fluid, media::Fluid medium, coupling::CouplingSettings settings, Drag drag = {},
+                      Scheme scheme = {}, coupling::void_fraction::MappingSettings mapping = {})
+        : dem_(std::move(dem)), fluid_(std::move(fluid)), medium_(medium), settings_(settings), drag_(drag),
+          mapping_(fluid_.grid(), scheme, mapping, ExecutionContext{dem_.settings().execution.thread_count()}) {
+        const Communicator& comm = dem_.communicator();
+        on_every_rank(comm, "the coupled model over ranks", [&] {
+            medium_.validate();
+            settings_.validate();
+            if (fluid_.fluid().density != medium_.density || fluid_.fluid().viscosity != medium_.viscosity)
+                grainflow::detail::fail("the fluid solver's density {} kg/m^3 and viscosity {} Pa s are not those of "
+                                        "the medium {}: build the solver from the medium",
+                                        fluid_.fluid().density, fluid_.fluid().viscosity, medium_.name);
+            const auto& d = dem_.decomposition();
+            if (d.ranks()[0] != 1 || d.ranks()[1] != 1 || d.cells()[2] != fluid_.grid().nz() ||
+                d.cell_begin(comm.rank())[2] != fluid_.domain().layer_begin() ||
+                d.cell_end(comm.rank())[2] != fluid_.domain().layer_end())
+                grainflow::detail::fail("the DEM's blocks (decomposition {},{},{} of {} layers, this rank's [{}, {})) "
+                                        "are not the fluid's slabs ([{}, {}) of {} layers): build both from one "
+                                        "decomposition along z on the fluid grid's cells",
+                                        d.ranks()[0], d.ranks()[1], d.ranks()[2], d.cells()[2],
+                                        d.cell_begin(comm.rank())[2], d.cell_end(comm.rank())[2],
+                                        fluid_.domain().layer_begin(), fluid_.domain().layer_end(),
+                                        fluid_.grid().nz());
+        });
+        dem_.refresh_ghost_state();
+        map_volume();
+        fluid_.set_void_fraction_baseline(mapping_.void_fraction());
+        beta_.assign(dem_.local_particles().size(), 0.0);
+    }
+
+    const Dem& dem() const { return dem_; }
+    const Fluid& fluid() const { return fluid_; }
+    const Mapping& mapping() const { return mapping_; }
+    const coupling::CouplingSettings& settings() const { return settings_; }
+    /// The momentum the phases exchanged in the last step, over the whole bed and grid (the same
+    /// on every rank).
+    const coupling::ExchangeBalance& exchange() const { return balance_; }
+    /// The drag force on each owned particle at the last coupling (in local_particles() order of
+    /// that time).
+    std::span<const Vec3> drag_forces() const { return std::span<const Vec3>(drag_force_).first(owned_at_coupling_); }
+    double time() const { return dem_.time(); }
+    double cfd_time_step() const { return settings_.coupling_interval * dem_.time_step(); }
+    double inlet_velocity_at(double t) const { return settings_.inlet_velocity_at(t); }
+
+    /// One coupling step (collective).
+    void step() {
+        dem_.refresh_ghost_state();
+        map_particles();
+        advance_fluid();
+        apply_fluid_forces();
+        dem_.run(static_cast<std::uint64_t>(settings_.coupling_interval));
+    }
+
+private:
+    /// Step 2: the rank's particles onto the grid, the halo layers' af from their owners.
+    void map_volume() {
+        const auto& p = dem_.local_particles();
+        // A particle that left the grid throws on its rank: every rank then throws.
+        on_every_rank(dem_.communicator(), "the mapping over ranks", [&] { mapping_.map_volume(p); });
+        // A share beyond the halo would be missing from its owner's sums and read wrong here.
+        const int k0 = fluid_.domain().layer_begin(), k1 = fluid_.domain().layer_end();
+        const Index layer = fluid_.grid().layer_size();
+        std::size_t far = p.size();
+        int far_layer = 0;
+        for (std::size_t i = 0; i < dem_.owned_count() && far == p.size(); ++i)
+            for (const auto& s : mapping_.parts(i)) {
+                const int k = static_cast<int>(s.cell / layer);
+                if (k < k0 - 1 || k > k1) {
+                    far = i;
+                    far_layer = k;
+                    break;
+                }
+            }
+        on_every_rank(dem_.communicator(), "the mapping over ranks", [&] {
+            if (far < p.size())
+                grainflow::detail::fail("particle {} (radius {} m) puts a share of its volume in cell layer {}, more "
+                                        "than one layer beyond its rank's layers [{}, {}): the fluid over ranks "
+                                        "exchanges one halo layer. Use cells at least as tall as the void-fraction "
+                                        "scheme's reach, or the one-rank model",
+                                        p.id[far], p.radius[far], far_layer, k0, k1);
+        });
+        mapping_.refresh_halo(fluid_.domain());
+    }
+
+    /// Steps 2 and 3.
+    void map_particles() {
+        map_volume();
+        const auto& p = dem_.local_particles();
+        const std::size_t n = p.size(), owned = dem_.owned_count();
+        set_void_fraction_rate();
+        af_at_particle_.resize(n);
+        mapping_.template sample_at_particles<double>(mapping_.void_fraction(), af_at_particle_);
+        sample_fluid_velocity();
+        beta_.assign(n, 0.0);
+        coupling::drag_coefficients(drag_, medium_, p, owned, af_at_particle_, fluid_at_particle_, {},
+                                    mapping_.settings().alpha_min, beta_, threads());
+        dem_.share_with_ghosts(beta_);
+        mapping_.map_exchange(p, beta_);
+    }
+
+    void set_void_fraction_rate() {
+        const auto af = mapping_.void_fraction();
+        const std::size_t nc = af.size();
+        const int k0 = fluid_.domain().layer_begin(), k1 = fluid_.domain().layer_end();
+        switch (settings_.void_fraction_rate) {
+            case coupling::VoidFractionRate::direct: {
+                const auto& last = fluid_.fields().void_fraction;
+                const double dt = cfd_time_step();
+                rate_.resize(nc);
+                for (std::size_t c = 0; c < nc; ++c) rate_[c] = (af[c] - last[c]) / dt;
+                break;
+            }
+            case coupling::VoidFractionRate::off:
+                rate_.assign(nc, 0.0);
+                break;
+            case coupling::VoidFractionRate::solid_continuity:
+                coupling::solid_continuity_rate(fluid_.grid(), af, mapping_.particle_velocity(), rate_, k0, k1);
+                break;
+        }
+    }
+
+    /// A cell field of the fluid, its halo layers from their owners (a cell value of the top
+    /// halo layer reads faces two layers beyond the slab), at every particle of the rank through
+    /// the mapping's weights, or the staggered fields at the centre.
+    template <class FillCells, class AtPoint>
+    void sample(FillCells fill_cells, AtPoint at_point, std::vector<Vec3>& cells, std::vector<Vec3>& out) {
+        const auto& p = dem_.local_particles();
+        out.resize(p.size());
+        if (settings_.fluid_sampling == coupling::FluidSampling::mapping_weights) {
+            fill_cells(cells);
+            refresh_cells(cells);
+            mapping_.template sample_at_particles<Vec3>(cells, out);
+        } else {
+            for (std::size_t i = 0; i < dem_.owned_count(); ++i) out[i] = at_point(p.position[i]);
+        }
+    }
+    void refresh_cells(std::vector<Vec3>& cells) const {
+        fluid_.domain().refresh_halo(std::span<double>(cells.data()->data(), 3 * cells.size()),
+                                     3 * fluid_.grid().layer_size());
+    }
+    void sample_fluid_velocity() {
+        sample([this](std::vector<Vec3>& c) { fluid_.cell_velocities(c); },
+               [this](const Vec3& x) { return fluid_.velocity_at(x); }, cell_velocity_, fluid_at_particle_);
+    }
+    void sample_pressure_gradient() {
+        sample([this](std::vector<Vec3>& c) { fluid_.cell_pressure_gradients(c); },
+               [this](const Vec3& x) { return fluid_.pressure_gradient_at(x); }, cell_gradp_, gradp_at_particle_);
+    }
+
+    /// Step 4, with the one-rank model's sub-steps (the Courant number is the whole grid's).
+    void advance_fluid() {
+        const double dt = cfd_time_step();
+        const auto& last = fluid_.last_stats();
+        const int sub = coupling::fluid_substeps(dt, last.max_courant, last.dt, settings_.max_courant,
+                                                 settings_.max_fluid_substeps);
+        const fluid::CouplingSources sources{mapping_.void_fraction(), rate_, mapping_.exchange_coefficient(),
+                                             mapping_.exchange_source(), inlet_velocity_at(dem_.time() + dt)};
+        for (int s = 0; s < sub; ++s) fluid_.step(dt / sub, sources);
+    }
+
+    /// Step 5.
+    void apply_fluid_forces() {
+        const auto& p = dem_.local_particles();
+        const std::size_t owned = dem_.owned_count();
+        drag_force_.resize(p.size());
+        sample_fluid_velocity();
+        sample_pressure_gradient();
+        const auto sums = coupling::fluid_forces(
+            p, owned, beta_, fluid_at_particle_, gradp_at_particle_, medium_.density, dem_.settings().gravity,
+            drag_force_, [this](std::size_t i, const Vec3& total) { dem_.set_external_force(i, total); }, threads());
+        owned_at_coupling_ = owned;
+        const Communicator& comm = dem_.communicator();
+        const auto& grid = fluid_.grid();
+        const auto& f = fluid_.fields();
+        if (settings_.fluid_sampling != coupling::FluidSampling::mapping_weights) fluid_.cell_velocities(cell_velocity_);
+        const Index layer = grid.layer_size();
+        const coupling::CellExchange cells =
+            coupling::cell_exchange(grid, f.exchange_coefficient, f.exchange_source, cell_velocity_,
+                                    layer * fluid_.domain().layer_begin(), layer * fluid_.domain().layer_end());
+        const std::array<double, 14> mine{sums[0], sums[1], sums[2], sums[3], sums[4], sums[5], sums[6],
+                                          cells.drag_on_fluid.x(), cells.drag_on_fluid.y(), cells.drag_on_fluid.z(),
+                                          cells.beta, cells.source.x(), cells.source.y(), cells.source.z()};
+        const std::array<double, 14> all = comm.sum_ordered(mine);
+        balance_.drag_on_particles = {all[0], all[1], all[2]};
+        balance_.beta_particles = all[3];
+        balance_.source_particles = {all[4], all[5], all[6]};
+        balance_.drag_on_fluid = {all[7], all[8], all[9]};
+        balance_.beta_cells = all[10];
+        balance_.source_cells = {all[11], all[12], all[13]};
+    }
+
+    int threads() const { return dem_.settings().execution.thread_count(); }
+
+    Dem dem_;
+    Fluid fluid_;
+    media::Fluid medium_;
+    coupling::CouplingSettings settings_;
+    Drag drag_;
+    Mapping mapping_;
+    std::vector<double> beta_, af_at_particle_, rate_;
+    std::vector<Vec3> cell_velocity_, cell_gradp_, fluid_at_particle_, gradp_at_particle_, drag_force_;
+    std::size_t owned_at_coupling_ = 0;
+    coupling::ExchangeBalance balance_;
+};
+
+}  // namespace grainflow::parallel

@@ -1,0 +1,161 @@
+// The coupled model over MPI ranks against the one-rank model on the same bed (each rank also
+// runs the whole model alone, as the reference): a loose bed of two sizes falling into an upward
+// water flow, its particles migrating between the slabs, stepped for 60 coupling steps (2.4 ms). The
+// particles (by id), the fluid's pressure and velocities on every rank's own layers and the
+// exchange balance follow the one-rank run to rounding. Run with 1, 2 and 3 ranks.
+#include "../dem/dem_test_util.hpp"
+#include "slab_deviation.hpp"
+#include <catch2/catch.hpp>
+#include <grainflow/core/random.hpp>
+#include <grainflow/coupling/cfd_dem.hpp>
+#include <grainflow/coupling/drag/di_felice.hpp>
+#include <grainflow/coupling/void_fraction/divided.hpp>
+#include <grainflow/parallel/distributed_cfd_dem.hpp>
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+using namespace grainflow;
+
+namespace {
+
+using Drag = coupling::drag::DiFelice;
+using Scheme = coupling::void_fraction::Divided;
+using OneRank = coupling::CfdDem<fluid::VansPiso<>, dem::HertzMindlin, dem::rolling::ConstantTorque, Drag, Scheme>;
+using OverRanks = parallel::DistributedCfdDem<dem::HertzMindlin, dem::rolling::ConstantTorque, Drag, Scheme>;
+
+/// Spheres of 2 and 2.8 mm on a jittered lattice over the column's lower half, moving at random.
+particles::ParticleSet loose_bed(const geometry::Column& column, int n) {
+    particles::ParticleSet p;
+    Random rng(5);
+    const auto box = column.bounding_box();
+    const double spacing = 3.2e-3;
+    const int nx = static_cast<int>((box.hi.x() - box.lo.x()) / spacing);
+    const int ny = static_cast<int>((box.hi.y() - box.lo.y()) / spacing);
+    for (int k = 0; static_cast<int>(p.size()) < n; ++k)
+        for (int j = 0; j < ny && static_cast<int>(p.size()) < n; ++j)
+            for (int i = 0; i < nx && static_cast<int>(p.size()) < n; ++i) {
+                const Vec3 x(box.lo.x() + spacing * (i + 0.5) + rng.uniform(-2e-4, 2e-4),
+                             box.lo.y() + spacing * (j + 0.5) + rng.uniform(-2e-4, 2e-4), 2e-3 + spacing * (k + 0.5));
+                if (!column.contains(x, 1.5e-3)) continue;
+                const double r = (i + j + k) % 2 ? 1.0e-3 : 1.4e-3;
+                p.add(x, r, 2500.0, 0, {rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-0.4, 0.1)},
+                      {rng.uniform(-50, 50), rng.uniform(-50, 50), rng.uniform(-50, 50)});
+            }
+    return p;
+}
+
+
+/// A value rank 0 computed, on every rank (so that every rank's checks agree).
+double from_root(const parallel::Communicator& comm, double v) {
+    MPI_Bcast(&v, 1, MPI_DOUBLE, 0, comm.handle());
+    return v;
+}
+
+struct Setup {
+    geometry::Column column = geometry::Column::cylinder(0.03, 0.08);
+    std::array<int, 3> cells{9, 9, 24};
+    particles::ParticleSet bed = loose_bed(column, 500);
+    media::Fluid water = media::water();
+    dem::DemSettings dem = testing::settings(2e-6, gravity_vector());
+    coupling::CouplingSettings coupling{.superficial_velocity = 0.04, .coupling_interval = 20};
+    fluid::PisoSettings piso{.execution = dem.execution};
+    fluid::Grid grid{column, cells};
+};
+
+}  // namespace
+
+TEST_CASE("coupled model over ranks: a bed in a water flow follows the one-rank run", "[mpi][coupled]") {
+    const parallel::Communicator comm;
+    const Setup s;
+    const auto species = testing::glass_species(0.9, 0.3, 0.05);
+    OneRank one(dem::DemSolver<>(s.bed, species, s.column, s.dem), fluid::make_vans_piso(s.grid, s.water, s.piso),
+                s.water, s.coupling);
+
+    const double cutoff_and_skin = 2.0 * s.bed.max_radius() + 0.4 * s.bed.min_radius();
+    const auto box = s.column.bounding_box();
+    // Slabs balanced by the particles: the cuts run through the bed (2 ranks: one, 3 ranks: two).
+    parallel::BlockDecomposition blocks({1, 1, comm.size()}, s.cells, box.lo, box.hi, comm.size(), cutoff_and_skin);
+    blocks.balance(s.bed.position);
+    const auto slab = parallel::GridSlab::of(comm, blocks);
+    OverRanks dist(parallel::DistributedDem<>(comm, blocks, s.bed, species, s.column, s.dem),
+                   OverRanks::Fluid(s.grid, {s.water.density, s.water.viscosity}, s.piso,
+                                    parallel::SlabPressureSolver(slab), slab),
+                   s.water, s.coupling);
+
+    const int k0 = slab.layer_begin(), k1 = slab.layer_end();
+    const Index cells = s.grid.layer_size();
+    for (int step = 1; step <= 60; ++step) {
+        one.step();
+        dist.step();
+        if (step % 20 != 0) continue;
+        // The particles, gathered by id on rank 0.
+        const auto got = dist.dem().gather();
+        double position = 0.0, velocity = 0.0, mass = 0.0, count = 0.0;
+        if (comm.rank() == 0) {
+            const auto& p = one.particles();
+            std::vector<std::size_t> by_id(p.size());
+            for (std::size_t i = 0; i < p.size(); ++i) by_id[p.id[i]] = i;
+            double vmax = 0.0;
+            for (const Vec3& v : p.velocity) vmax = std::max(vmax, v.norm());
+            for (const auto& r : got) {
+                const std::size_t i = by_id.at(r.id);
+                position = std::max(position, (Vec3(r.x[0], r.x[1], r.x[2]) - p.position[i]).norm() / s.column.height());
+                velocity = std::max(velocity, (Vec3(r.v[0], r.v[1], r.v[2]) - p.velocity[i]).norm() / vmax);
+                mass += r.mass;
+            }
+            count = static_cast<double>(got.size());
+        }
+        position = from_root(comm, position), velocity = from_root(comm, velocity);
+        mass = from_root(comm, mass), count = from_root(comm, count);
+        const auto& a = dist.fluid().fields();
+        const auto& b = one.fluid().fields();
+        const double pressure = testing::slab_deviation(comm, a.pressure, b.pressure, cells, k0, k1);
+        const double w = testing::slab_deviation(comm, a.w, b.w, cells, k0, k1);
+        const auto& xa = dist.exchange();
+        const auto& xb = one.exchange();
+        const double drag = (xa.drag_on_particles - xb.drag_on_particles).norm() / xb.drag_on_particles.norm();
+        const double on_fluid = (xa.drag_on_fluid - xb.drag_on_fluid).norm() / xb.drag_on_fluid.norm();
+        INFO("ranks " << comm.size() << ", coupling step " << step << ", redistributions "
+                      << dist.dem().redistributions() << ", owned here " << dist.dem().owned_count() << ", ghosts "
+                      << dist.dem().ghost_count());
+        INFO("relative deviation: positions " << position << ", velocities " << velocity << ", pressure " << pressure
+                                              << ", w " << w << ", drag on particles " << drag << ", on fluid "
+                                              << on_fluid);
+        CHECK(count == static_cast<double>(s.bed.size()));
+        CHECK(mass == Approx(s.bed.total_mass()).epsilon(1e-14));
+        // Rounding only: the contact forces, the mapping's and the pressure solver's sums are
+        // added in another order than on one rank, and a colliding bed grows the difference
+        // about tenfold per thousand DEM steps.
+        CHECK(position < 1e-11);
+        CHECK(velocity < 1e-10);
+        CHECK(pressure < 1e-10);
+        CHECK(w < 1e-10);
+        CHECK(drag < 1e-10);
+        CHECK(on_fluid < 1e-10);
+        // The drag the fluid feels is the drag the particles feel (the mapping's own weights).
+        CHECK((xa.drag_on_fluid + xa.drag_on_particles).norm() <= 1e-9 * xa.drag_on_particles.norm());
+    }
+    // The fluid pushed the bed (the drag is of the bed's weight's order, not zero) and particles
+    // crossed the cuts.
+    CHECK(dist.exchange().drag_on_particles.z() > 0.1 * s.bed.total_mass() * 9.81);
+    CHECK(dist.dem().redistributions() >= 2);
+    if (comm.size() > 1) CHECK(comm.sum_ordered(dist.dem().migrations()) > 0);
+}
+
+TEST_CASE("coupled model over ranks: a fluid cut otherwise than the particles is refused", "[mpi][coupled]") {
+    const parallel::Communicator comm;
+    const Setup s;
+    const auto species = testing::glass_species(0.9);
+    const auto box = s.column.bounding_box();
+    const parallel::BlockDecomposition blocks({1, 1, comm.size()}, s.cells, box.lo, box.hi, comm.size(), 0.0);
+    // The fluid's grid has twice the DEM blocks' layers.
+    const fluid::Grid finer(s.column, {9, 9, 48});
+    const parallel::BlockDecomposition fine_blocks({1, 1, comm.size()}, {9, 9, 48}, box.lo, box.hi, comm.size(), 0.0);
+    const auto slab = parallel::GridSlab::of(comm, fine_blocks);
+    CHECK_THROWS_WITH(OverRanks(parallel::DistributedDem<>(comm, blocks, s.bed, species, s.column, s.dem),
+                                OverRanks::Fluid(finer, {s.water.density, s.water.viscosity}, s.piso,
+                                                 parallel::SlabPressureSolver(slab), slab),
+                                s.water, s.coupling),
+                      Catch::Contains("are not the fluid's slabs"));
+}
