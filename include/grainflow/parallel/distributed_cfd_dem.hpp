@@ -30,6 +30,7 @@
 #include <grainflow/parallel/grid_slab.hpp>
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <span>
 #include <utility>
@@ -95,13 +96,33 @@ public:
     double cfd_time_step() const { return settings_.coupling_interval * dem_.time_step(); }
     double inlet_velocity_at(double t) const { return settings_.inlet_velocity_at(t); }
 
+    /// Wall-clock seconds of this rank in each part of its steps (the ghost refresh before the
+    /// mapping counts as mapping; waiting for another rank shows in the part that waits).
+    const coupling::CouplingTimings& timings() const { return timings_; }
+    /// Both these and the DEM's (dem().timings()).
+    void reset_timings() {
+        timings_ = {};
+        dem_.reset_timings();
+    }
+
     /// One coupling step (collective).
     void step() {
+        using clock = std::chrono::steady_clock;
+        const auto t0 = clock::now();
         dem_.refresh_ghost_state();
         map_particles();
+        const auto t1 = clock::now();
         advance_fluid();
+        const auto t2 = clock::now();
         apply_fluid_forces();
+        const auto t3 = clock::now();
         dem_.run(static_cast<std::uint64_t>(settings_.coupling_interval));
+        const auto t4 = clock::now();
+        auto seconds = [](clock::time_point a, clock::time_point b) { return std::chrono::duration<double>(b - a).count(); };
+        timings_.mapping += seconds(t0, t1);
+        timings_.fluid += seconds(t1, t2);
+        timings_.forces += seconds(t2, t3);
+        timings_.dem += seconds(t3, t4);
     }
 
 private:
@@ -208,7 +229,14 @@ private:
                                                  settings_.max_fluid_substeps);
         const fluid::CouplingSources sources{mapping_.void_fraction(), rate_, mapping_.exchange_coefficient(),
                                              mapping_.exchange_source(), inlet_velocity_at(dem_.time() + dt)};
-        for (int s = 0; s < sub; ++s) fluid_.step(dt / sub, sources);
+        for (int s = 0; s < sub; ++s) {
+            const auto& st = fluid_.step(dt / sub, sources);
+            timings_.fluid_assembly += st.assemble_seconds;
+            timings_.fluid_predictor += st.predictor_seconds;
+            timings_.fluid_pressure += st.pressure_seconds;
+            timings_.pressure_iterations += static_cast<std::uint64_t>(st.pressure_iterations);
+        }
+        timings_.fluid_substeps += static_cast<std::uint64_t>(sub);
     }
 
     /// Step 5.
@@ -254,6 +282,7 @@ private:
     std::vector<Vec3> cell_velocity_, cell_gradp_, fluid_at_particle_, gradp_at_particle_, drag_force_;
     std::size_t owned_at_coupling_ = 0;
     coupling::ExchangeBalance balance_;
+    coupling::CouplingTimings timings_;
 };
 
 }  // namespace grainflow::parallel
