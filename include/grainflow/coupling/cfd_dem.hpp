@@ -10,6 +10,7 @@
 #include <grainflow/coupling/void_fraction/mapping.hpp>
 #include <grainflow/dem/dem_solver.hpp>
 #include <grainflow/fluid/coupling_sources.hpp>
+#include <grainflow/fluid/step_stats.hpp>
 #include <grainflow/media.hpp>
 // The study's fluid solver and fluid::make_vans_piso, for the users of the model; the model
 // itself needs only concepts::FluidSolver.
@@ -93,7 +94,35 @@ struct CouplingTimings {
     double fluid_assembly = 0.0, fluid_predictor = 0.0, fluid_pressure = 0.0;  ///< parts of `fluid`
     std::uint64_t fluid_substeps = 0, pressure_iterations = 0;
     double total() const { return dem + mapping + fluid + forces; }
+    /// The parts of one fluid (sub-)step.
+    void add_fluid_step(const fluid::StepStats& st) {
+        fluid_assembly += st.assemble_seconds;
+        fluid_predictor += st.predictor_seconds;
+        fluid_pressure += st.pressure_seconds;
+        pressure_iterations += static_cast<std::uint64_t>(st.pressure_iterations);
+    }
 };
+
+/// d af/dt of the chosen form per cell, into `rate` (1/s): from the mapped af and the fluid's af
+/// of its last step (`last_af`, the baseline before the first) over dt, zero, or the solid
+/// continuity from the mapped particle velocity `us` (right on layers [k_begin, k_end)).
+inline void void_fraction_rate(VoidFractionRate form, const fluid::Grid& grid, std::span<const double> af,
+                               std::span<const double> last_af, std::span<const Vec3> us, double dt,
+                               std::vector<double>& rate, int k_begin, int k_end) {
+    const std::size_t nc = af.size();
+    switch (form) {
+        case VoidFractionRate::direct:
+            rate.resize(nc);
+            for (std::size_t c = 0; c < nc; ++c) rate[c] = (af[c] - last_af[c]) / dt;
+            break;
+        case VoidFractionRate::off:
+            rate.assign(nc, 0.0);
+            break;
+        case VoidFractionRate::solid_continuity:
+            solid_continuity_rate(grid, af, us, rate, k_begin, k_end);
+            break;
+    }
+}
 
 /// The momentum the two phases exchanged in the last coupling step, for the balance checks.
 struct ExchangeBalance {
@@ -332,25 +361,10 @@ private:
 
     /// d af/dt of the chosen form, per cell, for the fluid's coupling sources.
     void set_void_fraction_rate() {
-        const auto af = mapping_.void_fraction();
-        const std::size_t nc = af.size();
-        switch (settings_.void_fraction_rate) {
-            case VoidFractionRate::direct: {
-                // The fluid's af is still that of its last step (the baseline before the first).
-                const auto& last = std::as_const(fluid_).fields().void_fraction;
-                const double dt = cfd_time_step();
-                rate_.resize(nc);
-                for (std::size_t c = 0; c < nc; ++c) rate_[c] = (af[c] - last[c]) / dt;
-                break;
-            }
-            case VoidFractionRate::off:
-                rate_.assign(nc, 0.0);
-                break;
-            case VoidFractionRate::solid_continuity:
-                coupling::solid_continuity_rate(fluid_.grid(), mapping_.void_fraction(), mapping_.particle_velocity(),
-                                                rate_, 0, fluid_.grid().nz());
-                break;
-        }
+        // The fluid's af is still that of its last step (the baseline before the first).
+        coupling::void_fraction_rate(settings_.void_fraction_rate, fluid_.grid(), mapping_.void_fraction(),
+                                     std::as_const(fluid_).fields().void_fraction, mapping_.particle_velocity(),
+                                     cfd_time_step(), rate_, 0, fluid_.grid().nz());
     }
 
     /// One CFD step of dt_CFD, split into equal sub-steps when the last step's Courant number
@@ -365,13 +379,7 @@ private:
         // The inlet during this step: Us at its end (the ramp reaches Us at ramp time).
         const fluid::CouplingSources sources{mapping_.void_fraction(), rate_, mapping_.exchange_coefficient(),
                                              mapping_.exchange_source(), inlet_velocity_at(dem_.time() + dt)};
-        for (int s = 0; s < sub; ++s) {
-            const auto& st = fluid_.step(dt / sub, sources);
-            timings_.fluid_assembly += st.assemble_seconds;
-            timings_.fluid_predictor += st.predictor_seconds;
-            timings_.fluid_pressure += st.pressure_seconds;
-            timings_.pressure_iterations += static_cast<std::uint64_t>(st.pressure_iterations);
-        }
+        for (int s = 0; s < sub; ++s) timings_.add_fluid_step(fluid_.step(dt / sub, sources));
         fluid_substeps_ += static_cast<std::uint64_t>(sub);
         timings_.fluid_substeps += static_cast<std::uint64_t>(sub);
     }

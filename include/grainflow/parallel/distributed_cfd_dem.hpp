@@ -79,7 +79,6 @@ public:
         dem_.refresh_ghost_state();
         map_volume();
         fluid_.set_void_fraction_baseline(mapping_.void_fraction());
-        beta_.assign(dem_.local_particles().size(), 0.0);
     }
 
     const Dem& dem() const { return dem_; }
@@ -173,24 +172,9 @@ private:
     }
 
     void set_void_fraction_rate() {
-        const auto af = mapping_.void_fraction();
-        const std::size_t nc = af.size();
-        const int k0 = fluid_.domain().layer_begin(), k1 = fluid_.domain().layer_end();
-        switch (settings_.void_fraction_rate) {
-            case coupling::VoidFractionRate::direct: {
-                const auto& last = fluid_.fields().void_fraction;
-                const double dt = cfd_time_step();
-                rate_.resize(nc);
-                for (std::size_t c = 0; c < nc; ++c) rate_[c] = (af[c] - last[c]) / dt;
-                break;
-            }
-            case coupling::VoidFractionRate::off:
-                rate_.assign(nc, 0.0);
-                break;
-            case coupling::VoidFractionRate::solid_continuity:
-                coupling::solid_continuity_rate(fluid_.grid(), af, mapping_.particle_velocity(), rate_, k0, k1);
-                break;
-        }
+        coupling::void_fraction_rate(settings_.void_fraction_rate, fluid_.grid(), mapping_.void_fraction(),
+                                     fluid_.fields().void_fraction, mapping_.particle_velocity(), cfd_time_step(),
+                                     rate_, fluid_.domain().layer_begin(), fluid_.domain().layer_end());
     }
 
     /// A cell field of the fluid, its halo layers from their owners (a cell value of the top
@@ -229,13 +213,7 @@ private:
                                                  settings_.max_fluid_substeps);
         const fluid::CouplingSources sources{mapping_.void_fraction(), rate_, mapping_.exchange_coefficient(),
                                              mapping_.exchange_source(), inlet_velocity_at(dem_.time() + dt)};
-        for (int s = 0; s < sub; ++s) {
-            const auto& st = fluid_.step(dt / sub, sources);
-            timings_.fluid_assembly += st.assemble_seconds;
-            timings_.fluid_predictor += st.predictor_seconds;
-            timings_.fluid_pressure += st.pressure_seconds;
-            timings_.pressure_iterations += static_cast<std::uint64_t>(st.pressure_iterations);
-        }
+        for (int s = 0; s < sub; ++s) timings_.add_fluid_step(fluid_.step(dt / sub, sources));
         timings_.fluid_substeps += static_cast<std::uint64_t>(sub);
     }
 
