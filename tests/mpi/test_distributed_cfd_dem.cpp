@@ -2,7 +2,8 @@
 // runs the whole model alone, as the reference): a loose bed of two sizes falling into an upward
 // water flow, its particles migrating between the slabs, stepped for 60 coupling steps (2.4 ms). The
 // particles (by id), the fluid's pressure and velocities on every rank's own layers and the
-// exchange balance follow the one-rank run to rounding. Run with 1, 2 and 3 ranks.
+// exchange balance follow the one-rank run to rounding; a run restored from its checkpoint
+// continues bit for bit. Run with 1, 2 and 3 ranks.
 #include "../dem/dem_test_util.hpp"
 #include "slab_deviation.hpp"
 #include <catch2/catch.hpp>
@@ -10,9 +11,12 @@
 #include <grainflow/coupling/cfd_dem.hpp>
 #include <grainflow/coupling/drag/di_felice.hpp>
 #include <grainflow/coupling/void_fraction/divided.hpp>
+#include <grainflow/parallel/checkpoint.hpp>
 #include <grainflow/parallel/distributed_cfd_dem.hpp>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <filesystem>
 #include <vector>
 
 using namespace grainflow;
@@ -141,6 +145,74 @@ TEST_CASE("coupled model over ranks: a bed in a water flow follows the one-rank 
     CHECK(dist.exchange().drag_on_particles.z() > 0.1 * s.bed.total_mass() * 9.81);
     CHECK(dist.dem().redistributions() >= 2);
     if (comm.size() > 1) CHECK(comm.sum_ordered(dist.dem().migrations()) > 0);
+}
+
+TEST_CASE("coupled model over ranks: a run restored from its checkpoint continues bit for bit", "[mpi][coupled][restart]") {
+    const parallel::Communicator comm;
+    const Setup s;
+    const auto species = testing::glass_species(0.9, 0.3, 0.05);
+    const double cutoff_and_skin = 2.0 * s.bed.max_radius() + 0.4 * s.bed.min_radius();
+    const auto box = s.column.bounding_box();
+    parallel::BlockDecomposition blocks({1, 1, comm.size()}, s.cells, box.lo, box.hi, comm.size(), cutoff_and_skin);
+    blocks.balance(s.bed.position);
+    const auto slab = parallel::GridSlab::of(comm, blocks);
+    auto start = [&] {
+        return OverRanks(parallel::DistributedDem<>(comm, blocks, s.bed, species, s.column, s.dem),
+                         OverRanks::Fluid(s.grid, {s.water.density, s.water.viscosity}, s.piso,
+                                          parallel::SlabPressureSolver(slab), slab),
+                         s.water, s.coupling);
+    };
+    const auto dir = std::filesystem::temp_directory_path() / fmt::format("grainflow_mpi_coupled_restart_{}", comm.size());
+    if (comm.rank() == 0) std::filesystem::remove_all(dir);
+    comm.barrier();
+
+    // Checkpointed after 25 coupling steps (500 DEM steps, two redistributions behind it), then
+    // 25 more, straight and from the checkpoint.
+    OverRanks straight = start();
+    for (int step = 0; step < 25; ++step) straight.step();
+    parallel::write_checkpoint(dir, straight);
+    for (int step = 0; step < 25; ++step) straight.step();
+    OverRanks continued = start();
+    parallel::read_checkpoint(dir, continued);
+    CHECK(continued.step_count() == 25u * static_cast<unsigned>(s.coupling.coupling_interval));
+    for (int step = 0; step < 25; ++step) continued.step();
+
+    const auto a = straight.dem().gather(), b = continued.dem().gather();
+    double same_particles = 1.0;
+    if (comm.rank() == 0) {
+        same_particles = a.size() == b.size() && a.size() == s.bed.size();
+        for (std::size_t k = 0; same_particles != 0.0 && k < a.size(); ++k)
+            same_particles = a[k].id == b[k].id && std::memcmp(a[k].x, b[k].x, sizeof a[k].x) == 0 &&
+                             std::memcmp(a[k].v, b[k].v, sizeof a[k].v) == 0 &&
+                             std::memcmp(a[k].w, b[k].w, sizeof a[k].w) == 0 &&
+                             std::memcmp(a[k].f, b[k].f, sizeof a[k].f) == 0;
+    }
+    // Every field this rank holds, bit for bit (its halos and the layers it does not step too).
+    auto bitwise = [](const std::vector<double>& x, const std::vector<double>& y) {
+        return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(double)) == 0;
+    };
+    const auto& fa = straight.fluid().fields();
+    const auto& fb = continued.fluid().fields();
+    const double differing_fields =
+        comm.sum_ordered(static_cast<double>(!bitwise(fa.pressure, fb.pressure) + !bitwise(fa.u, fb.u) +
+                                             !bitwise(fa.v, fb.v) + !bitwise(fa.w, fb.w) +
+                                             !bitwise(fa.void_fraction, fb.void_fraction) +
+                                             !bitwise(fa.exchange_coefficient, fb.exchange_coefficient)));
+    const auto& xa = straight.exchange();
+    const auto& xb = continued.exchange();
+    INFO("ranks " << comm.size() << ", redistributions " << straight.dem().redistributions() << " and "
+                  << continued.dem().redistributions() << ", migrations here " << straight.dem().migrations());
+    CHECK(from_root(comm, same_particles) == 1.0);
+    CHECK(differing_fields == 0.0);
+    CHECK(xa.drag_on_particles == xb.drag_on_particles);
+    CHECK(xa.drag_on_fluid == xb.drag_on_fluid);
+    CHECK(straight.time() == continued.time());
+    CHECK(straight.fluid().time() == continued.fluid().time());
+    CHECK(straight.dem().redistributions() == continued.dem().redistributions());
+    // The 25 steps after the checkpoint moved the bed (the comparison is not of a bed at rest).
+    CHECK(straight.dem().redistributions() >= 2);
+    comm.barrier();
+    if (comm.rank() == 0) std::filesystem::remove_all(dir);
 }
 
 TEST_CASE("coupled model over ranks: a fluid cut otherwise than the particles is refused", "[mpi][coupled]") {

@@ -21,6 +21,7 @@
 #include <grainflow/concepts/drag_closure.hpp>
 #include <grainflow/concepts/void_fraction.hpp>
 #include <grainflow/core/error.hpp>
+#include <grainflow/core/state.hpp>
 #include <grainflow/coupling/cfd_dem.hpp>
 #include <grainflow/coupling/phase_exchange.hpp>
 #include <grainflow/coupling/void_fraction/mapping.hpp>
@@ -83,6 +84,9 @@ public:
 
     const Dem& dem() const { return dem_; }
     const Fluid& fluid() const { return fluid_; }
+    const Communicator& communicator() const { return dem_.communicator(); }
+    /// DEM steps taken (checkpoint files are named by it).
+    std::uint64_t step_count() const { return dem_.step_count(); }
     const Mapping& mapping() const { return mapping_; }
     const coupling::CouplingSettings& settings() const { return settings_; }
     /// The momentum the phases exchanged in the last step, over the whole bed and grid (the same
@@ -102,6 +106,36 @@ public:
     void reset_timings() {
         timings_ = {};
         dem_.reset_timings();
+    }
+
+    /// Restart state of this rank (parallel/checkpoint.hpp writes it one file per rank): the
+    /// DEM's under dem/ (its particles with the held fluid forces, ghosts, lists and histories),
+    /// the fluid's under fluid/ (its fields whole, as the rank holds them), Us, the last exchange
+    /// and drag forces. The mapping, the drag coefficients and the samples at the particles are
+    /// recomputed at the start of every step, so they are not state. Restored on the rank count
+    /// that wrote it, a run continues bit for bit.
+    template <class V>
+    void visit_state(V&& v) {
+        state::visit_nested(v, "dem", dem_);
+        state::visit_nested(v, "fluid", fluid_);
+        v("coupling/superficial_velocity", settings_.superficial_velocity);
+        v("coupling/exchange", balance_);
+        v("coupling/drag_force", drag_force_);
+        std::uint64_t owned = owned_at_coupling_;
+        v("coupling/owned_at_coupling", owned);
+        owned_at_coupling_ = static_cast<std::size_t>(owned);
+    }
+    /// After visit_state restored the state: the DEM's checks (the rank count among them), the
+    /// fluid's fields against the grid, and Us (collective).
+    void after_restore() {
+        dem_.after_restore();
+        on_every_rank(dem_.communicator(), "restoring the checkpoint", [&] {
+            fluid_.after_restore();
+            settings_.validate();
+            if (drag_force_.size() < owned_at_coupling_)
+                throw error("the restored drag forces do not cover the particles this rank owned at its last "
+                            "coupling step: the checkpoint is damaged");
+        });
     }
 
     /// One coupling step (collective).
