@@ -1,8 +1,9 @@
 // bench_cfd_dem_mpi: the coupled CFD-DEM step over MPI ranks (parallel::DistributedCfdDem), run
 // with mpirun, from a checkpoint of water_bed or air_bed (a fluidized or bubbling bed: its
 // particles with their velocities and spins, and its fluid fields; the contact histories start
-// from zero, so the first steps are not timed), one thread per rank, slabs along z cut through
-// the bed. Prints each rank's particles and the load imbalance; last line:
+// from zero, so the first steps are not timed), one thread per rank, the particles' slabs along z
+// cut through the bed (--cuts), the fluid's the same or by open cells (--fluid-cuts). Prints each
+// rank's particles and layers and the load imbalance; last line:
 // simulated_seconds_per_wall_hour=<number> (the slowest rank's wall time). Compare with
 // bench_cfd_dem --restart on one rank. Built with -DGRAINFLOW_MPI=ON.
 #include "common/bed_options.hpp"
@@ -37,6 +38,10 @@ int main(int argc, char** argv) {
         opt.add_choice("cuts", "work", {"work", "particles", "cells"},
                        "where the slabs are cut: work (each slab about as much of the coupled step's work, its "
                        "particles and open cells at their costs), particles, or cells");
+        opt.add_choice("fluid-cuts", "same", {"same", "cells"},
+                       "the fluid's slabs: the same as the particles' (--cuts), or cut by open cells whatever the "
+                       "particles' cut (the mapping's fields and the fluid's cell values then go between the two "
+                       "cuts every step)");
         opt.add_double("particle-over-cell", 4.3,
                        "with --cuts work: a particle's work in a coupling step over an open cell's (4.3: the DEM, "
                        "mapping and forces at 2.7 us per particle against the fluid's 0.63 us per cell, measured on "
@@ -88,7 +93,17 @@ int main(int argc, char** argv) {
                         work[static_cast<std::size_t>(k)] += grid.is_open(c) ? 1.0 : 0.0;
                 blocks.balance_layers(2, work);
             }
-            const auto slab = parallel::GridSlab::of(world, blocks);
+            parallel::BlockDecomposition fluid_blocks = blocks;
+            if (opt.text("fluid-cuts") == "cells") {
+                std::vector<double> open(static_cast<std::size_t>(grid.nz()), 0.0);
+                for (int k = 0; k < grid.nz(); ++k)
+                    for (Index c = grid.layer_size() * k; c < grid.layer_size() * (k + 1); ++c)
+                        open[static_cast<std::size_t>(k)] += grid.is_open(c) ? 1.0 : 0.0;
+                fluid_blocks = parallel::BlockDecomposition({1, 1, world.size()}, spec.cells, box.lo, box.hi,
+                                                            world.size(), 0.0);
+                fluid_blocks.balance_layers(2, open);
+            }
+            const auto slab = parallel::GridSlab::of(world, fluid_blocks);
             fluid::PisoSettings piso = one.fluid().settings();
             piso.execution = ExecutionContext{1};
             Model::Fluid fluid(one.fluid().grid(), one.fluid().fluid(), piso, parallel::SlabPressureSolver(slab), slab);
@@ -118,28 +133,32 @@ int main(int argc, char** argv) {
         const double simulated = m.time() - t_begin;
         const double imbalance = m.dem().load_imbalance();
         struct Row {
-            double owned, ghosts, layers, mapping, fluid, pressure, forces, dem, dem_local, ghost_refresh,
+            double owned, ghosts, particle_layers, layers, mapping, fluid, pressure, forces, dem, dem_local, ghost_refresh,
                 redistribution;
         };
         const auto& t = m.timings();
         const auto& td = m.dem().timings();
         const auto rows = world.all_gather(Row{static_cast<double>(m.dem().owned_count()),
                                                static_cast<double>(m.dem().ghost_count()),
+                                               static_cast<double>(m.dem().decomposition().cell_end(world.rank())[2] -
+                                                                   m.dem().decomposition().cell_begin(world.rank())[2]),
                                                static_cast<double>(m.fluid().domain().layer_end() -
                                                                    m.fluid().domain().layer_begin()),
                                                t.mapping, t.fluid, t.fluid_pressure, t.forces, t.dem, td.local_step,
                                                td.ghost_refresh + td.reduction, td.redistribution});
         if (world.rank() == 0) {
             fmt::print("bench_cfd_dem_mpi: {} particles from {} checkpoint {} at t = {:.4g} s, {}, grid {}x{}x{}, {}; "
-                       "{} ranks x 1 thread, slabs cut by {}\n",
+                       "{} ranks x 1 thread, particles' slabs cut by {}, the fluid's {}\n",
                        m.dem().total_count(), program, restart, start, spec.column.describe(), spec.cells[0],
-                       spec.cells[1], spec.cells[2], spec.medium.name, world.size(), opt.text("cuts"));
+                       spec.cells[1], spec.cells[2], spec.medium.name, world.size(), opt.text("cuts"),
+                       opt.text("fluid-cuts") == "same" ? "the same" : "by open cells");
             for (int r = 0; r < world.size(); ++r) {
                 const Row& w = rows[static_cast<std::size_t>(r)];
-                fmt::print("rank {}: {:.0f} owned particles, {:.0f} ghosts, {:.0f} cell layers; mapping {:.2f} s, fluid "
+                fmt::print("rank {}: {:.0f} owned particles, {:.0f} ghosts, {:.0f} particle layers, {:.0f} fluid layers; "
+                           "mapping {:.2f} s, fluid "
                            "{:.2f} s (pressure {:.2f}), forces {:.2f} s, DEM {:.2f} s (local steps {:.2f}, ghost "
                            "refresh and reductions {:.2f}, redistributions {:.2f})\n",
-                           r, w.owned, w.ghosts, w.layers, w.mapping, w.fluid, w.pressure, w.forces, w.dem,
+                           r, w.owned, w.ghosts, w.particle_layers, w.layers, w.mapping, w.fluid, w.pressure, w.forces, w.dem,
                            w.dem_local, w.ghost_refresh, w.redistribution);
             }
             fmt::print("{} coupling steps ({} warm-up first), {:.4g} s simulated in {:.2f} s wall; load imbalance "

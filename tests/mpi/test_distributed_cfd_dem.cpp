@@ -67,9 +67,11 @@ struct Setup {
     fluid::Grid grid{column, cells};
 };
 
-}  // namespace
-
-TEST_CASE("coupled model over ranks: a bed in a water flow follows the one-rank run", "[mpi][coupled]") {
+/// The coupled model over ranks against the one-rank model, 60 coupling steps. The particles'
+/// slabs are balanced by the particles, so the cuts run through the bed (2 ranks: one, 3 ranks:
+/// two); the fluid's are those (`fluid_by_cells` false) or equal slabs of cells, which put the
+/// cuts above the bed and most of it on the lowest rank's fluid.
+void follows_one_rank(bool fluid_by_cells) {
     const parallel::Communicator comm;
     const Setup s;
     const auto species = testing::glass_species(0.9, 0.3, 0.05);
@@ -78,10 +80,14 @@ TEST_CASE("coupled model over ranks: a bed in a water flow follows the one-rank 
 
     const double cutoff_and_skin = 2.0 * s.bed.max_radius() + 0.4 * s.bed.min_radius();
     const auto box = s.column.bounding_box();
-    // Slabs balanced by the particles: the cuts run through the bed (2 ranks: one, 3 ranks: two).
     parallel::BlockDecomposition blocks({1, 1, comm.size()}, s.cells, box.lo, box.hi, comm.size(), cutoff_and_skin);
     blocks.balance(s.bed.position);
-    const auto slab = parallel::GridSlab::of(comm, blocks);
+    const parallel::BlockDecomposition fluid_blocks =
+        fluid_by_cells ? parallel::BlockDecomposition({1, 1, comm.size()}, s.cells, box.lo, box.hi, comm.size(), 0.0)
+                       : blocks;
+    const auto slab = parallel::GridSlab::of(comm, fluid_blocks);
+    if (fluid_by_cells && comm.size() > 1)  // the two cuts differ
+        CHECK(comm.any(slab.layer_begin() != blocks.cell_begin(comm.rank())[2]));
     OverRanks dist(parallel::DistributedDem<>(comm, blocks, s.bed, species, s.column, s.dem),
                    OverRanks::Fluid(s.grid, {s.water.density, s.water.viscosity}, s.piso,
                                     parallel::SlabPressureSolver(slab), slab),
@@ -120,7 +126,8 @@ TEST_CASE("coupled model over ranks: a bed in a water flow follows the one-rank 
         const auto& xb = one.exchange();
         const double drag = (xa.drag_on_particles - xb.drag_on_particles).norm() / xb.drag_on_particles.norm();
         const double on_fluid = (xa.drag_on_fluid - xb.drag_on_fluid).norm() / xb.drag_on_fluid.norm();
-        INFO("ranks " << comm.size() << ", coupling step " << step << ", redistributions "
+        INFO("ranks " << comm.size() << (fluid_by_cells ? ", fluid cut by cells" : ", one cut")
+                      << ", coupling step " << step << ", redistributions "
                       << dist.dem().redistributions() << ", owned here " << dist.dem().owned_count() << ", ghosts "
                       << dist.dem().ghost_count());
         INFO("relative deviation: positions " << position << ", velocities " << velocity << ", pressure " << pressure
@@ -145,6 +152,17 @@ TEST_CASE("coupled model over ranks: a bed in a water flow follows the one-rank 
     CHECK(dist.exchange().drag_on_particles.z() > 0.1 * s.bed.total_mass() * 9.81);
     CHECK(dist.dem().redistributions() >= 2);
     if (comm.size() > 1) CHECK(comm.sum_ordered(dist.dem().migrations()) > 0);
+}
+
+}  // namespace
+
+TEST_CASE("coupled model over ranks: a bed in a water flow follows the one-rank run", "[mpi][coupled]") {
+    follows_one_rank(false);
+}
+
+TEST_CASE("coupled model over ranks: the fluid cut by cells, the particles by their count, follows the one-rank run",
+          "[mpi][coupled]") {
+    follows_one_rank(true);
 }
 
 TEST_CASE("coupled model over ranks: a run restored from its checkpoint continues bit for bit", "[mpi][coupled][restart]") {
@@ -215,7 +233,7 @@ TEST_CASE("coupled model over ranks: a run restored from its checkpoint continue
     if (comm.rank() == 0) std::filesystem::remove_all(dir);
 }
 
-TEST_CASE("coupled model over ranks: a fluid cut otherwise than the particles is refused", "[mpi][coupled]") {
+TEST_CASE("coupled model over ranks: particles cut otherwise than on the fluid's layers are refused", "[mpi][coupled]") {
     const parallel::Communicator comm;
     const Setup s;
     const auto species = testing::glass_species(0.9);
@@ -229,5 +247,5 @@ TEST_CASE("coupled model over ranks: a fluid cut otherwise than the particles is
                                 OverRanks::Fluid(finer, {s.water.density, s.water.viscosity}, s.piso,
                                                  parallel::SlabPressureSolver(slab), slab),
                                 s.water, s.coupling),
-                      Catch::Contains("are not the fluid's slabs"));
+                      Catch::Contains("are not cut along z on the fluid grid's 48 layers"));
 }

@@ -186,6 +186,27 @@ public:
                      byte_count(from_below.size_bytes()), MPI_BYTE, b, 12, comm_, MPI_STATUS_IGNORE);
     }
 
+    /// Point to point, sizes known on both sides: send[q] to rank q and recv[q] from rank q, for
+    /// every other rank q whose span is not empty (this rank's own entries are ignored). The spans
+    /// may lie in one array as long as no two overlap.
+    template <class T>
+    void exchange_known(std::span<const std::span<const T>> send, std::span<const std::span<T>> recv) const {
+        static_assert(std::is_trivially_copyable_v<T>);
+        if (send.size() != static_cast<std::size_t>(size_) || recv.size() != static_cast<std::size_t>(size_))
+            throw error("exchange_known needs one send and one receive span per rank");
+        requests_.resize(2 * static_cast<std::size_t>(size_));
+        int n = 0;
+        for (int q = 0; q < size_; ++q)
+            if (q != rank_ && !recv[q].empty())
+                MPI_Irecv(static_cast<void*>(recv[q].data()), byte_count(recv[q].size_bytes()), MPI_BYTE, q, 13, comm_,
+                          &requests_[n++]);
+        for (int q = 0; q < size_; ++q)
+            if (q != rank_ && !send[q].empty())
+                MPI_Isend(static_cast<const void*>(send[q].data()), byte_count(send[q].size_bytes()), MPI_BYTE, q, 13,
+                          comm_, &requests_[n++]);
+        MPI_Waitall(n, requests_.data(), MPI_STATUSES_IGNORE);
+    }
+
     /// gather_to_root into `out` (rank 0: the sum of `counts`, the records each rank sends, in
     /// rank order), without allocating: for the exchanges a solver repeats.
     template <class T>
@@ -229,6 +250,7 @@ private:
     int rank_ = 0, size_ = 1;
     // Message scratch, kept between exchanges (the run's buffers are its own, not shared).
     mutable std::vector<int> counts_, layout_;
+    mutable std::vector<MPI_Request> requests_;
     mutable std::vector<unsigned char> packed_;
 };
 

@@ -1,20 +1,25 @@
 #pragma once
 // The CFD-DEM model over MPI ranks: the study's coupling step (coupling/cfd_dem.hpp) with the
 // particles of parallel::DistributedDem and the fluid of fluid::VansPiso on parallel::GridSlab,
-// both cut by one decomposition along z, so that the mapping and the fluid forces stay on a rank.
+// each cut into slabs along z on the fluid grid's layers. The two cuts may differ: a low bed in a
+// tall column balances its particles with cuts through the bed and its fluid with equal slabs of
+// cells, and one cut for both leaves one phase's work mostly on one rank. The mapping and the
+// fluid forces run on the particles' slabs; the mapping's fields go to the fluid's slabs and the
+// fluid's cell values back (parallel/layer_transfer.hpp), which with one cut is the halo refresh.
 //
 // One coupling step on every rank:
 //  1. the ghosts take their owners' state (the owners' last half-kick included);
-//  2. the rank's particles, owned and ghosts, are mapped onto the grid: on the rank's own layers
-//     that is every particle that reaches them (a share reaches at most one layer beyond its
+//  2. the rank's particles, owned and ghosts, are mapped onto the grid: on the particles' slab
+//     that is every particle that reaches it (a share reaches at most one layer beyond its
 //     owner's slab, checked, and the ghosts reach further); af and the mean particle velocity of
-//     the halo layers then come from the ranks owning them;
-//  3. d af/dt of the own layers; af, the fluid velocity (cell values, halos refreshed) at the
-//     owned particles; their drag coefficients, which the ghosts take from their owners; K and
-//     S mapped from owned particles and ghosts;
+//     the slab's halo and of the fluid's slab then come from the ranks owning those layers;
+//  3. d af/dt of the fluid's layers; af and the fluid velocity (cell values, from the fluid's
+//     slabs) at the owned particles; their drag coefficients, which the ghosts take from their
+//     owners; K and S mapped from owned particles and ghosts, then to the fluid's slab;
 //  4. one PISO step over the ranks (sub-stepped as the one-rank model);
 //  5. the fluid forces on the owned particles, held by the DEM, which carries them when a
-//     particle migrates; the exchange balance summed per rank, then in rank order;
+//     particle migrates; the exchange balance summed per rank (the fluid's side on the
+//     fluid's slab), then in rank order;
 //  6. Nc DEM steps over the ranks.
 // Against the one-rank model the step differs only in the order of sums (contacts, mapping,
 // pressure dot products): to rounding (tests/mpi/test_distributed_cfd_dem.cpp).
@@ -29,6 +34,7 @@
 #include <grainflow/media.hpp>
 #include <grainflow/parallel/distributed_dem.hpp>
 #include <grainflow/parallel/grid_slab.hpp>
+#include <grainflow/parallel/layer_transfer.hpp>
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -50,13 +56,24 @@ public:
                   "a drag closure of size mixtures (it reads the cells' Sauter mean diameter) is not supported over "
                   "ranks yet: use the one-rank model");
 
-    /// The DEM and the fluid over the ranks, both built outside on the same decomposition along
-    /// z (GridSlab::of(comm, dem.decomposition()) for the fluid's slab); the fluid's density and
-    /// viscosity are the medium's.
+    /// The DEM and the fluid over the ranks, built outside, each cut along z on the fluid grid's
+    /// layers: the DEM's blocks by a decomposition 1,1,N whose cells along z are the grid's
+    /// layers, the fluid's slabs by GridSlab (the same cut, GridSlab::of(comm,
+    /// dem.decomposition()), or another, e.g. equal cells). The fluid's density and viscosity are
+    /// the medium's. Collective.
     DistributedCfdDem(Dem dem, Fluid fluid, media::Fluid medium, coupling::CouplingSettings settings, Drag drag = {},
                       Scheme scheme = {}, coupling::void_fraction::MappingSettings mapping = {})
         : dem_(std::move(dem)), fluid_(std::move(fluid)), medium_(medium), settings_(settings), drag_(drag),
-          mapping_(fluid_.grid(), scheme, mapping, ExecutionContext{dem_.settings().execution.thread_count()}) {
+          mapping_(fluid_.grid(), scheme, mapping, ExecutionContext{dem_.settings().execution.thread_count()}),
+          particle_slab_(checked_particle_slab(dem_, fluid_)),
+          to_fluid_(dem_.communicator(), fluid_.grid().nz(),
+                    {particle_slab_.layer_begin(), particle_slab_.layer_end()},
+                    {fluid_.domain().layer_begin() - 1, fluid_.domain().layer_end() + 1}),
+          to_particles_(dem_.communicator(), fluid_.grid().nz(),
+                        {fluid_.domain().layer_begin(), fluid_.domain().layer_end()},
+                        {particle_slab_.layer_begin() - 1, particle_slab_.layer_end() + 1}),
+          one_cut_(!dem_.communicator().any(particle_slab_.layer_begin() != fluid_.domain().layer_begin() ||
+                                             particle_slab_.layer_end() != fluid_.domain().layer_end())) {
         const Communicator& comm = dem_.communicator();
         on_every_rank(comm, "the coupled model over ranks", [&] {
             medium_.validate();
@@ -65,17 +82,11 @@ public:
                 grainflow::detail::fail("the fluid solver's density {} kg/m^3 and viscosity {} Pa s are not those of "
                                         "the medium {}: build the solver from the medium",
                                         fluid_.fluid().density, fluid_.fluid().viscosity, medium_.name);
-            const auto& d = dem_.decomposition();
-            if (d.ranks()[0] != 1 || d.ranks()[1] != 1 || d.cells()[2] != fluid_.grid().nz() ||
-                d.cell_begin(comm.rank())[2] != fluid_.domain().layer_begin() ||
-                d.cell_end(comm.rank())[2] != fluid_.domain().layer_end())
-                grainflow::detail::fail("the DEM's blocks (decomposition {},{},{} of {} layers, this rank's [{}, {})) "
-                                        "are not the fluid's slabs ([{}, {}) of {} layers): build both from one "
-                                        "decomposition along z on the fluid grid's cells",
-                                        d.ranks()[0], d.ranks()[1], d.ranks()[2], d.cells()[2],
-                                        d.cell_begin(comm.rank())[2], d.cell_end(comm.rank())[2],
-                                        fluid_.domain().layer_begin(), fluid_.domain().layer_end(),
-                                        fluid_.grid().nz());
+            if (!one_cut_ && settings_.fluid_sampling != coupling::FluidSampling::mapping_weights)
+                grainflow::detail::fail("the fluid interpolated to the particle centres (FluidSampling::trilinear) "
+                                        "reads the fluid's faces, which over ranks only the fluid's slab holds: with the "
+                                        "fluid cut otherwise than the particles, sample with the mapping's weights "
+                                        "(the default), or cut both alike");
         });
         dem_.refresh_ghost_state();
         map_volume();
@@ -159,13 +170,33 @@ public:
     }
 
 private:
-    /// Step 2: the rank's particles onto the grid, the halo layers' af from their owners.
+    /// The DEM's slab of cell layers, checked against the fluid's grid (collective).
+    static GridSlab checked_particle_slab(const Dem& dem, const Fluid& fluid) {
+        const Communicator& comm = dem.communicator();
+        const auto& d = dem.decomposition();
+        const fluid::Grid& g = fluid.grid();
+        on_every_rank(comm, "the coupled model over ranks", [&] {
+            if (d.ranks()[0] != 1 || d.ranks()[1] != 1 || d.cells()[2] != g.nz() ||
+                std::abs(d.cell_size(2) - g.dz()) > 1e-12 * g.dz())
+                grainflow::detail::fail("the DEM's blocks (decomposition {},{},{} of {} layers {} m thick) are not "
+                                        "cut along z on the fluid grid's {} layers ({} m thick): build the DEM's "
+                                        "decomposition as 1,1,<ranks> on the grid's cells and box",
+                                        d.ranks()[0], d.ranks()[1], d.ranks()[2], d.cells()[2], d.cell_size(2),
+                                        g.nz(), g.dz());
+        });
+        GridSlab slab(comm, d.cell_begin(comm.rank())[2], d.cell_end(comm.rank())[2]);
+        slab.attach(g);
+        return slab;
+    }
+
+    /// Step 2: the rank's particles onto the grid, the halo layers' af from their owners, and
+    /// the fluid's slab's from theirs.
     void map_volume() {
         const auto& p = dem_.local_particles();
         // A particle that left the grid throws on its rank: every rank then throws.
         on_every_rank(dem_.communicator(), "the mapping over ranks", [&] { mapping_.map_volume(p); });
         // A share beyond the halo would be missing from its owner's sums and read wrong here.
-        const int k0 = fluid_.domain().layer_begin(), k1 = fluid_.domain().layer_end();
+        const int k0 = particle_slab_.layer_begin(), k1 = particle_slab_.layer_end();
         const Index layer = fluid_.grid().layer_size();
         std::size_t far = p.size();
         int far_layer = 0;
@@ -186,7 +217,8 @@ private:
                                         "scheme's reach, or the one-rank model",
                                         p.id[far], p.radius[far], far_layer, k0, k1);
         });
-        mapping_.refresh_halo(fluid_.domain());
+        mapping_.refresh_halo(particle_slab_);
+        if (!one_cut_) mapping_.refresh_halo(to_fluid_);
     }
 
     /// Steps 2 and 3.
@@ -203,6 +235,8 @@ private:
                                     mapping_.settings().alpha_min, beta_, threads());
         dem_.share_with_ghosts(beta_);
         mapping_.map_exchange(p, beta_);
+        // With one cut the fluid refreshes the halos of its sources itself.
+        if (!one_cut_) mapping_.refresh_exchange_halo(to_fluid_);
     }
 
     void set_void_fraction_rate() {
@@ -211,9 +245,10 @@ private:
                                      rate_, fluid_.domain().layer_begin(), fluid_.domain().layer_end());
     }
 
-    /// A cell field of the fluid, its halo layers from their owners (a cell value of the top
-    /// halo layer reads faces two layers beyond the slab), at every particle of the rank through
-    /// the mapping's weights, or the staggered fields at the centre.
+    /// A cell field of the fluid, computed on the fluid's slab, its layers on and around the
+    /// particles' slab from the fluid's slabs holding them (a cell value of a halo layer reads
+    /// faces two layers beyond the slab), at every particle of the rank through the mapping's
+    /// weights; or the staggered fields at the centre (one cut only).
     template <class FillCells, class AtPoint>
     void sample(FillCells fill_cells, AtPoint at_point, std::vector<Vec3>& cells, std::vector<Vec3>& out) {
         const auto& p = dem_.local_particles();
@@ -227,8 +262,8 @@ private:
         }
     }
     void refresh_cells(std::vector<Vec3>& cells) const {
-        fluid_.domain().refresh_halo(std::span<double>(cells.data()->data(), 3 * cells.size()),
-                                     3 * fluid_.grid().layer_size());
+        to_particles_.refresh_halo(std::span<double>(cells.data()->data(), 3 * cells.size()),
+                                   3 * fluid_.grid().layer_size());
     }
     void sample_fluid_velocity() {
         sample([this](std::vector<Vec3>& c) { fluid_.cell_velocities(c); },
@@ -290,6 +325,10 @@ private:
     coupling::CouplingSettings settings_;
     Drag drag_;
     Mapping mapping_;
+    GridSlab particle_slab_;    // the DEM's layers: the mapping's and the forces' work
+    LayerTransfer to_fluid_;    // the mapping's fields to the fluid's slab and its halo
+    LayerTransfer to_particles_;  // the fluid's cell values to the particles' slab and its halo
+    bool one_cut_;              // the fluid's slabs are the particles' on every rank
     std::vector<double> beta_, af_at_particle_, rate_;
     std::vector<Vec3> cell_velocity_, cell_gradp_, fluid_at_particle_, gradp_at_particle_, drag_force_;
     std::size_t owned_at_coupling_ = 0;

@@ -420,14 +420,24 @@ public:
     std::span<const double> open_volume() const { return open_volume_; }
 
     /// Over MPI ranks (parallel/distributed_cfd_dem.hpp): af and the mean particle velocity of
-    /// the last map_volume on the domain's halo layers replaced by those of the ranks owning the
-    /// layers, which mapped every particle reaching them (their own and their ghosts).
-    template <concepts::FluidDomain Domain>
-    void refresh_halo(const Domain& domain) {
+    /// the last map_volume on the layers `halo` reads beyond this rank's own (a slab's halo, or
+    /// the fluid's slab of another cut: parallel/layer_transfer.hpp) replaced by those of the
+    /// ranks owning the layers, which mapped every particle reaching them (their own and their
+    /// ghosts).
+    template <class Halo>
+    void refresh_halo(const Halo& halo) {
         static_assert(sizeof(Vec3) == 3 * sizeof(double));
         const Index layer = grid_.layer_size();
-        domain.refresh_halo(std::span<double>(af_), layer);
-        domain.refresh_halo(std::span<double>(mean_velocity_.data()->data(), 3 * mean_velocity_.size()), 3 * layer);
+        halo.refresh_halo(std::span<double>(af_), layer);
+        halo.refresh_halo(std::span<double>(mean_velocity_.data()->data(), 3 * mean_velocity_.size()), 3 * layer);
+    }
+    /// The same for K and S of the last map_exchange.
+    template <class Halo>
+    void refresh_exchange_halo(const Halo& halo) {
+        require_exchange("refresh_exchange_halo");
+        const Index layer = grid_.layer_size();
+        halo.refresh_halo(std::span<double>(k_), layer);
+        halo.refresh_halo(std::span<double>(s_.data()->data(), 3 * s_.size()), 3 * layer);
     }
 
     /// The parts of particle i from the last map_volume.
