@@ -3,7 +3,8 @@
 // particles with their velocities and spins, and its fluid fields; the contact histories start
 // from zero, so the first steps are not timed), one thread per rank, the particles' slabs along z
 // cut through the bed (--cuts), the fluid's the same or by open cells (--fluid-cuts). Prints each
-// rank's particles and layers and the load imbalance; last line:
+// rank's particles and layers and the load imbalance; --stack N repeats the bed and fluid N times
+// along z (weak scaling on N ranks). Last line:
 // simulated_seconds_per_wall_hour=<number> (the slowest rank's wall time). Compare with
 // bench_cfd_dem --restart on one rank. Built with -DGRAINFLOW_MPI=ON.
 #include "common/bed_options.hpp"
@@ -17,6 +18,9 @@
 #include <chrono>
 #include <fmt/core.h>
 #include <optional>
+#include <string_view>
+#include <type_traits>
+#include <vector>
 
 using namespace grainflow;
 
@@ -24,6 +28,50 @@ namespace {
 
 using Model = parallel::DistributedCfdDem<dem::HertzMindlin, dem::rolling::ConstantTorque, coupling::drag::DiFelice,
                                           coupling::void_fraction::Divided>;
+
+/// `copies` of the bed one above the other, each `height` above the last (ids after the last
+/// copy's): the weak-scaling bed, as many copies as ranks.
+particles::ParticleSet stacked(const particles::ParticleSet& bed, int copies, double height) {
+    particles::ParticleSet out = bed;
+    for (int c = 1; c < copies; ++c) {
+        particles::ParticleSet copy = bed;
+        for (Vec3& x : copy.position) x.z() += c * height;
+        for (auto& id : copy.id) id += static_cast<std::decay_t<decltype(id)>>(c * bed.size());
+        out.for_each_field([&](const char* name, auto& field) {
+            copy.for_each_field([&](const char* other, auto& more) {
+                if constexpr (std::is_same_v<decltype(field), decltype(more)>)
+                    if (std::string_view(name) == other) field.insert(field.end(), more.begin(), more.end());
+            });
+        });
+    }
+    return out;
+}
+
+/// The fluid state of `from` (nz layers) in `to` (copies x nz layers), repeated layer for layer:
+/// the cell and x, y face fields nz layers per copy, the z faces' top layer once at the top.
+template <class From, class To>
+void stack_fluid_state(From& from, To& to, int nz, int copies) {
+    std::vector<void*> fields;
+    from.visit_state([&](const auto&, auto& f) { fields.push_back(&f); });
+    std::size_t next = 0;
+    to.visit_state([&](const auto& name, auto& f) {
+        using T = std::remove_reference_t<decltype(f)>;
+        const T& src = *static_cast<T*>(fields.at(next++));
+        if constexpr (requires { src.size(); src.begin(); typename T::value_type; } && !std::is_same_v<T, std::string>) {
+            const std::string n(name);
+            const int layers = n == "w" || n == "flux_z" || n == "gradp_z" ? nz + 1 : nz;
+            if (src.size() % static_cast<std::size_t>(layers) != 0)
+                throw error(fmt::format("fluid field {} of {} values is not {} layers", n, src.size(), layers));
+            const std::size_t per_layer = src.size() / static_cast<std::size_t>(layers);
+            f.clear();
+            for (int c = 0; c < copies; ++c)
+                f.insert(f.end(), src.begin(), src.begin() + static_cast<std::ptrdiff_t>(per_layer * nz));
+            if (layers == nz + 1) f.insert(f.end(), src.end() - static_cast<std::ptrdiff_t>(per_layer), src.end());
+        } else {
+            f = src;
+        }
+    });
+}
 
 }  // namespace
 
@@ -40,8 +88,13 @@ int main(int argc, char** argv) {
                        "particles and open cells at their costs), particles, or cells");
         opt.add_choice("fluid-cuts", "same", {"same", "cells"},
                        "the fluid's slabs: the same as the particles' (--cuts), or cut by open cells whatever the "
-                       "particles' cut (the mapping's fields and the fluid's cell values then go between the two "
-                       "cuts every step)");
+                       "particles' cut, at multiples of 4 layers (the mapping's fields and the fluid's cell values "
+                       "then go between the two cuts every step)");
+        opt.add_int("stack", 1,
+                    "weak scaling: this many copies of the checkpoint's bed and fluid one above the other in a column "
+                    "as many times as tall (give as many as ranks, the particles' and fluid's cuts then fall between "
+                    "the copies)",
+                    {.min = 1, .max = 64});
         opt.add_double("particle-over-cell", 4.3,
                        "with --cuts work: a particle's work in a coupling step over an open cell's (4.3: the DEM, "
                        "mapping and forces at 2.7 us per particle against the fluid's 0.63 us per cell, measured on "
@@ -72,14 +125,22 @@ int main(int argc, char** argv) {
             io::read_checkpoint(restart, [&](io::StateReader& r) { state::visit_nested(r, "model", one); });
             one.after_restore();
             start = one.time();
-            const particles::ParticleSet& bed = one.particles();
+            const int copies = static_cast<int>(opt.integer("stack"));
+            const particles::ParticleSet bed = stacked(one.particles(), copies, spec.column.height());
+            if (copies > 1) {
+                spec.column = spec.column.is_cylinder()
+                                  ? geometry::Column::cylinder(spec.column.diameter(), copies * spec.column.height())
+                                  : geometry::Column::box(spec.column.width_x(), spec.column.width_y(),
+                                                          copies * spec.column.height());
+                spec.cells[2] *= copies;
+            }
             dem::DemSettings ds = one.dem().settings();
             ds.execution = ExecutionContext{1};
             ds.skin = parallel::default_skin(bed);
             const auto box = spec.column.bounding_box();
             parallel::BlockDecomposition blocks({1, 1, world.size()}, spec.cells, box.lo, box.hi, world.size(),
                                                 parallel::min_block_thickness(bed, ds.skin));
-            const fluid::Grid& grid = one.fluid().grid();
+            const fluid::Grid grid(spec.column, spec.cells);
             if (opt.text("cuts") == "particles") {
                 blocks.balance(bed.position);
             } else if (opt.text("cuts") == "work") {
@@ -101,14 +162,20 @@ int main(int argc, char** argv) {
                         open[static_cast<std::size_t>(k)] += grid.is_open(c) ? 1.0 : 0.0;
                 fluid_blocks = parallel::BlockDecomposition({1, 1, world.size()}, spec.cells, box.lo, box.hi,
                                                             world.size(), 0.0);
-                fluid_blocks.balance_layers(2, open);
+                fluid_blocks.balance_layers(2, open, 4);  // two multigrid levels coarsened on the ranks
             }
             const auto slab = parallel::GridSlab::of(world, fluid_blocks);
             fluid::PisoSettings piso = one.fluid().settings();
             piso.execution = ExecutionContext{1};
-            Model::Fluid fluid(one.fluid().grid(), one.fluid().fluid(), piso, parallel::SlabPressureSolver(slab), slab);
+            Model::Fluid fluid(grid, one.fluid().fluid(), piso, parallel::SlabPressureSolver(slab), slab);
             // The fluid's fields are the whole grid's on every rank, as the checkpoint holds them.
-            io::read_checkpoint(restart, [&](io::StateReader& r) { state::visit_nested(r, "model/fluid", fluid); });
+            if (copies == 1) {
+                io::read_checkpoint(restart, [&](io::StateReader& r) { state::visit_nested(r, "model/fluid", fluid); });
+            } else {
+                auto base = fluid::make_vans_piso(one.fluid().grid(), spec.medium, piso);
+                io::read_checkpoint(restart, [&](io::StateReader& r) { state::visit_nested(r, "model/fluid", base); });
+                stack_fluid_state(base, fluid, one.fluid().grid().nz(), copies);
+            }
             fluid.after_restore();
             // The model over ranks counts its time from 0: past the inlet ramp the inlet stays at Us.
             coupling::CouplingSettings cs = one.settings();

@@ -129,4 +129,22 @@ TEST_CASE("slabs balanced by the work of each layer", "[parallel]") {
     CHECK(three.cell_end(2)[2] == 105);
     // The work of every layer of the axis, no fewer.
     CHECK_THROWS_WITH(two.balance_layers(2, std::vector<double>(104, 1.0)), Catch::Contains("the grid has 105"));
+
+    // Aligned to 4 layers (the pressure solve coarsens a slab on its rank while it starts on an
+    // even layer): equal cells cut at 52.5 go to 52; three ranks' 18 and 37 to 16 and 36; a cut
+    // that the blocks' thickness forbids at the multiple keeps the nearest one allowed.
+    std::vector<double> cells(105, 1.0);
+    auto aligned = paper_grid({1, 1, 2}, 2, 0.0086);
+    aligned.balance_layers(2, cells, 4);
+    CHECK(aligned.cell_end(0)[2] == 52);
+    auto aligned3 = paper_grid({1, 1, 3}, 3, 0.0086);
+    aligned3.balance_layers(2, work, 4);
+    CHECK(aligned3.cell_end(0)[2] == 16);
+    CHECK(aligned3.cell_end(1)[2] == 36);
+    std::vector<double> low(105, 0.0);
+    low[0] = 1.0;  // all the work in layer 0: the cut goes as low as the 2-cell minimum lets it
+    auto thin = paper_grid({1, 1, 2}, 2, 0.0);
+    thin.balance_layers(2, low, 4);
+    CHECK(thin.cell_end(0)[2] == 4);  // the minimum is 2 layers: 2 is not a multiple of 4, 4 is allowed
+    CHECK_THROWS_WITH(thin.balance_layers(2, low, 0), Catch::Contains("alignment of 0 layers"));
 }

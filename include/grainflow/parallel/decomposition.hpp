@@ -118,7 +118,13 @@ public:
     /// Moves the cuts along `axis` so that each block holds about an equal share of the work
     /// `cost[k]` of cell layer k (any unit, >= 0; e.g. a coupled model's particles and cells per
     /// layer, each at its cost), keeping every block at least as thick as the checks asked.
-    BlockDecomposition& balance_layers(int axis, std::span<const double> cost) {
+    /// With `align` > 1 each cut moves to the nearest multiple of `align` layers the checks
+    /// allow: the pressure solve over ranks coarsens a slab on its rank only while the slab
+    /// starts on an even layer (parallel/distributed_multigrid.hpp), so a fluid cut at a
+    /// multiple of 4 keeps two levels on the ranks.
+    BlockDecomposition& balance_layers(int axis, std::span<const double> cost, int align = 1) {
+        if (align < 1)
+            grainflow::detail::fail("a balance's cut alignment of {} layers is out of range: give 1 or more", align);
         const int p = ranks_[axis], n = cells_[axis], m = min_cells_[axis];
         if (cost.size() != static_cast<std::size_t>(n))
             grainflow::detail::fail("a balance along axis {} got the work of {} cell layers; the grid has {}", axis,
@@ -135,7 +141,14 @@ public:
             // blocks before and after it need.
             while (k < n && seen + cost[static_cast<std::size_t>(k)] <= share) seen += cost[static_cast<std::size_t>(k++)];
             const int lo = st[c - 1] + m, hi = n - (p - c) * m;
-            const int cut = std::clamp(k, lo, hi);
+            int cut = std::clamp(k, lo, hi);
+            if (align > 1) {
+                const int down = cut / align * align, up = down + align;
+                const int nearest = cut - down <= up - cut ? down : up;
+                if (nearest >= lo && nearest <= hi) cut = nearest;
+                else if (down >= lo && down <= hi) cut = down;
+                else if (up >= lo && up <= hi) cut = up;
+            }
             while (k < cut) seen += cost[static_cast<std::size_t>(k++)];
             while (k > cut) seen -= cost[static_cast<std::size_t>(--k)];
             st[c] = cut;
