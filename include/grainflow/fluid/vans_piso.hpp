@@ -407,19 +407,24 @@ public:
                 0.5 * (f_.v[grid_.face_index(1, i, j, k)] + f_.v[grid_.face_index(1, i, j + 1, k)]),
                 0.5 * (f_.w[grid_.face_index(2, i, j, k)] + f_.w[grid_.face_index(2, i, j, k + 1)])};
     }
-    void cell_velocities(std::vector<Vec3>& out) const {
+    /// Only the cell layers [k_begin, k_end) (default: all) are written, the others left as
+    /// they are (a slab over MPI ranks computes its own layers).
+    void cell_velocities(std::vector<Vec3>& out, int k_begin = 0, int k_end = -1) const {
         out.resize(static_cast<std::size_t>(grid_.size()));
-        for (int k = 0; k < grid_.nz(); ++k)
+        if (k_end < 0) k_end = grid_.nz();
+        for (int k = k_begin; k < k_end; ++k)
             for (int j = 0; j < grid_.ny(); ++j)
                 for (int i = 0; i < grid_.nx(); ++i) out[grid_.index(i, j, k)] = cell_velocity(i, j, k);
     }
     /// Cell-centred grad p: per component the mean of the gradients on the cell's two faces of
     /// that direction, leaving out closed, wall and inlet faces (one open face: its value; none: 0).
-    void cell_pressure_gradients(std::vector<Vec3>& out) const {
+    /// Layers [k_begin, k_end) only, as cell_velocities.
+    void cell_pressure_gradients(std::vector<Vec3>& out, int k_begin = 0, int k_end = -1) const {
         out.resize(static_cast<std::size_t>(grid_.size()));
-        const int nx = grid_.nx(), ny = grid_.ny(), nz = grid_.nz();
+        const int nx = grid_.nx(), ny = grid_.ny();
+        if (k_end < 0) k_end = grid_.nz();
 #pragma omp parallel for schedule(static) if (par_) num_threads(threads_)
-        for (int k = 0; k < nz; ++k)
+        for (int k = k_begin; k < k_end; ++k)
             for (int j = 0; j < ny; ++j)
                 for (int i = 0; i < nx; ++i) {
                     Vec3 g = Vec3::Zero();

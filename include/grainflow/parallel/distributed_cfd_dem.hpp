@@ -266,11 +266,14 @@ private:
                                    3 * fluid_.grid().layer_size());
     }
     void sample_fluid_velocity() {
-        sample([this](std::vector<Vec3>& c) { fluid_.cell_velocities(c); },
+        // The cells of the fluid's own layers: the others come from their slabs.
+        const int k0 = fluid_.domain().layer_begin(), k1 = fluid_.domain().layer_end();
+        sample([this, k0, k1](std::vector<Vec3>& c) { fluid_.cell_velocities(c, k0, k1); },
                [this](const Vec3& x) { return fluid_.velocity_at(x); }, cell_velocity_, fluid_at_particle_);
     }
     void sample_pressure_gradient() {
-        sample([this](std::vector<Vec3>& c) { fluid_.cell_pressure_gradients(c); },
+        const int k0 = fluid_.domain().layer_begin(), k1 = fluid_.domain().layer_end();
+        sample([this, k0, k1](std::vector<Vec3>& c) { fluid_.cell_pressure_gradients(c, k0, k1); },
                [this](const Vec3& x) { return fluid_.pressure_gradient_at(x); }, cell_gradp_, gradp_at_particle_);
     }
 
@@ -300,7 +303,8 @@ private:
         const Communicator& comm = dem_.communicator();
         const auto& grid = fluid_.grid();
         const auto& f = fluid_.fields();
-        if (settings_.fluid_sampling != coupling::FluidSampling::mapping_weights) fluid_.cell_velocities(cell_velocity_);
+        if (settings_.fluid_sampling != coupling::FluidSampling::mapping_weights)
+            fluid_.cell_velocities(cell_velocity_, fluid_.domain().layer_begin(), fluid_.domain().layer_end());
         const Index layer = grid.layer_size();
         const coupling::CellExchange cells =
             coupling::cell_exchange(grid, f.exchange_coefficient, f.exchange_source, cell_velocity_,
