@@ -24,6 +24,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 here = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(here, ".."))  # results/run_files.py
+from run_files import last_time, save_figure  # noqa: E402
 paper = os.path.join(here, "..", "paper")
 
 # The --grid presets of examples/common/fluidized_bed_options.cpp (preset_cells) for the study's
@@ -51,16 +53,6 @@ def window(listed):
     if len(windows) != 1:
         sys.exit(f"runs.txt mixes averaging windows {sorted(windows)}: one mesh table needs one")
     return windows.pop()
-
-
-def last_time(folder):
-    """Simulated time of the last row of a (partial) run's timeseries.csv; 0 if none."""
-    path = os.path.join(folder, "timeseries.csv")
-    if not os.path.exists(path):
-        return 0.0
-    with open(path) as f:
-        rows = list(csv.reader(f))
-    return float(rows[-1][0]) if len(rows) > 1 else 0.0
 
 
 def heights(folder):
@@ -160,11 +152,7 @@ def plot(rows, t_from, t_to):
                  "the study: water insensitive; air changes by about\n35 % from coarse to medium and 10 % from medium to fine", fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="best")
-    fig.tight_layout()
-    out = os.path.join(here, "mesh.png")
-    fig.savefig(out + ".tmp.png", dpi=110)
-    os.replace(out + ".tmp.png", out)
-    print(f"written {out}")
+    save_figure(fig, os.path.join(here, "mesh.png"))
 
 
 def main():

@@ -14,6 +14,8 @@ import os
 import sys
 
 here = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(here, "..", ".."))  # results/run_files.py
+from run_files import last_time  # noqa: E402
 
 
 def runs():
@@ -23,16 +25,6 @@ def runs():
                 name, _program, *args = line.split()
                 us = float(args[args.index("--us") + 1])
                 yield name, us, args[args.index("--drag") + 1], args[args.index("--void-fraction") + 1]
-
-
-def last_time(folder):
-    """Simulated time of the last row of a (partial) run's timeseries.csv; 0 if none."""
-    path = os.path.join(folder, "timeseries.csv")
-    if not os.path.exists(path):
-        return 0.0
-    with open(path) as f:
-        rows = list(csv.reader(f))
-    return float(rows[-1][0]) if len(rows) > 1 else 0.0
 
 
 def main():

@@ -14,6 +14,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 here = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(here, "..", ".."))  # results/run_files.py
+from run_files import save_figure  # noqa: E402
 
 
 def read(name):
@@ -45,11 +47,7 @@ def main():
     ax.set_title("3 + 8 mm glass in water, D 0.05 m: bed height, 5-10 s means")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="upper left")
-    fig.tight_layout()
-    out = os.path.join(here, "heights.png")
-    fig.savefig(out + ".tmp.png", dpi=110)
-    os.replace(out + ".tmp.png", out)
-    print(f"written {out}")
+    save_figure(fig, os.path.join(here, "heights.png"))
     return 0
 
 
