@@ -314,6 +314,89 @@ message(STATUS "${na} particles; holdups ${ha} and ${hb}")
     FIXTURES_REQUIRED "settle_bed_run;settle_bed_mpi_run")
 endif()
 
+# water_bed_mpi (-DGRAINFLOW_MPI=ON): the short run of the lattice packing on 2 ranks, its progress
+# line naming each rank's particles; its bed height and pressure drop are water_bed's (the same
+# run, --no-analyse) to 7 significant digits (the ranks add the contact forces, the mapping's and
+# the pressure solver's sums in another order: 1e-11 here); stopped at its checkpoint and
+# continued, the series equals the straight run's byte for byte; a decomposition that is not the
+# rank count is refused on rank 0, naming both.
+if(TARGET water_bed_mpi)
+  set(_mpi_env "OMP_NUM_THREADS=1;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;ASAN_OPTIONS=detect_leaks=0")
+  set(_mpirun ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe)
+  set(_wbm_opts --packing ${_packing} --analyse-every 0.005 --threads 1 --checkpoint-every 0.005)
+  add_test(NAME "programs: water_bed_mpi runs the short run on 2 ranks"
+           COMMAND ${_mpirun} $<TARGET_FILE:water_bed_mpi> ${_wbm_opts} --end-time 0.01 --progress-every 1e-9
+                   --out ${_ex_work}/water_bed_mpi)
+  set_tests_properties("programs: water_bed_mpi runs the short run on 2 ranks" PROPERTIES
+    FIXTURES_SETUP water_bed_mpi_run PROCESSORS 2 TIMEOUT 120 ENVIRONMENT "${_mpi_env}"
+    PASS_REGULAR_EXPRESSION "particles per rank [0-9]+ [0-9]+ \\(load imbalance [0-9.]+\\).*t = 0.01 s on 2 ranks, 388 particles")
+  add_test(NAME "programs: water_bed without analysers, for water_bed_mpi"
+           COMMAND water_bed ${_wbm_opts} --end-time 0.01 --no-analyse --out ${_ex_work}/water_bed_plain)
+  set_tests_properties("programs: water_bed without analysers, for water_bed_mpi" PROPERTIES
+    FIXTURES_SETUP water_bed_plain_run TIMEOUT 60)
+  set(_same_series ${_ex_work}/check_same_series.cmake)
+  file(WRITE ${_same_series} [=[
+# A and B are timeseries.csv files: the same times, and columns 2 and 3 (bed height, pressure
+# drop) equal to 7 significant digits. CMake has no floating-point arithmetic: the digits are
+# compared as text, after the leading zeros.
+file(STRINGS "${A}" a)
+file(STRINGS "${B}" b)
+list(LENGTH a na)
+list(LENGTH b nb)
+if(NOT na EQUAL nb OR na LESS 2)
+  message(FATAL_ERROR "${na} rows against ${nb}")
+endif()
+function(digits value out)
+  string(REGEX REPLACE "[-.]" "" d "${value}")
+  string(REGEX REPLACE "^0+" "" d "${d}")
+  string(SUBSTRING "${d}0000000" 0 7 d)
+  set(${out} ${d} PARENT_SCOPE)
+endfunction()
+math(EXPR last "${na} - 1")
+foreach(i RANGE 1 ${last})
+  list(GET a ${i} ra)
+  list(GET b ${i} rb)
+  string(REPLACE "," ";" ra "${ra}")
+  string(REPLACE "," ";" rb "${rb}")
+  foreach(c 1 2)
+    list(GET ra ${c} va)
+    list(GET rb ${c} vb)
+    digits(${va} da)
+    digits(${vb} db)
+    if(NOT da STREQUAL db)
+      message(FATAL_ERROR "row ${i}, column ${c}: ${va} against ${vb}")
+    endif()
+  endforeach()
+endforeach()
+message(STATUS "${last} rows agree")
+]=])
+  add_test(NAME "programs: water_bed_mpi's bed height and pressure drop are water_bed's"
+           COMMAND ${CMAKE_COMMAND} -DA=${_ex_work}/water_bed_mpi/timeseries.csv -DB=${_ex_work}/water_bed_plain/timeseries.csv
+                   -P ${_same_series})
+  set_tests_properties("programs: water_bed_mpi's bed height and pressure drop are water_bed's" PROPERTIES
+    FIXTURES_REQUIRED "water_bed_mpi_run;water_bed_plain_run")
+  add_test(NAME "programs: water_bed_mpi stopped at its checkpoint"
+           COMMAND ${_mpirun} $<TARGET_FILE:water_bed_mpi> ${_wbm_opts} --end-time 0.005 --out ${_ex_work}/water_bed_mpi_cont)
+  set_tests_properties("programs: water_bed_mpi stopped at its checkpoint" PROPERTIES
+    FIXTURES_SETUP water_bed_mpi_half PROCESSORS 2 TIMEOUT 120 ENVIRONMENT "${_mpi_env}")
+  add_test(NAME "programs: water_bed_mpi --restart continues it"
+           COMMAND ${_mpirun} $<TARGET_FILE:water_bed_mpi> ${_wbm_opts} --end-time 0.01 --out ${_ex_work}/water_bed_mpi_cont
+                   --restart ${_ex_work}/water_bed_mpi_cont/checkpoint)
+  set_tests_properties("programs: water_bed_mpi --restart continues it" PROPERTIES
+    FIXTURES_REQUIRED water_bed_mpi_half FIXTURES_SETUP water_bed_mpi_cont PROCESSORS 2 TIMEOUT 120 ENVIRONMENT "${_mpi_env}")
+  add_test(NAME "programs: water_bed_mpi continued equals the straight run"
+           COMMAND ${CMAKE_COMMAND} -E compare_files ${_ex_work}/water_bed_mpi/timeseries.csv
+                   ${_ex_work}/water_bed_mpi_cont/timeseries.csv)
+  set_tests_properties("programs: water_bed_mpi continued equals the straight run" PROPERTIES
+    FIXTURES_REQUIRED "water_bed_mpi_run;water_bed_mpi_cont")
+  add_test(NAME "programs: water_bed_mpi refuses a decomposition of another rank count"
+           COMMAND ${_mpirun} $<TARGET_FILE:water_bed_mpi> ${_wbm_opts} --end-time 0.01 --decomposition 1,1,3
+                   --out ${_ex_work}/water_bed_mpi_bad)
+  set_tests_properties("programs: water_bed_mpi refuses a decomposition of another rank count" PROPERTIES
+    PROCESSORS 2 TIMEOUT 60 ENVIRONMENT "${_mpi_env}"
+    PASS_REGULAR_EXPRESSION "error: --decomposition 1,1,3 makes 3 blocks, but the run has 2 ranks")
+endif()
+
 # The shipped case files (examples/cases/): each passes every check of its program.
 file(GLOB _cases CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cases/*.toml)
 foreach(_case IN LISTS _cases)

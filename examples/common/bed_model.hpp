@@ -116,34 +116,44 @@ inline coupling::HealthLimits health_limits_for(const BedModelSpec& spec) {
     return limits;
 }
 
+/// The DEM's, the coupling's and the fluid solver's settings of a model spec (the one-rank model's
+/// and the model over MPI ranks' alike).
+struct ModelSettings {
+    dem::DemSettings dem;
+    coupling::CouplingSettings coupling;
+    fluid::PisoSettings piso;
+};
+inline ModelSettings model_settings(const BedModelSpec& spec) {
+    ModelSettings m;
+    const ExecutionContext execution{spec.threads};
+    m.dem.time_step = spec.dt_dem;
+    m.dem.execution = execution;
+    m.coupling.superficial_velocity = spec.us;
+    m.coupling.coupling_interval = spec.coupling_interval;
+    m.coupling.inlet_ramp_time = spec.ramp_time;
+    m.coupling.max_courant = spec.max_courant;
+    m.coupling.void_fraction_rate = spec.void_fraction_rate;
+    m.coupling.fluid_sampling = spec.fluid_sampling;
+    // The fluid's warning and error levels stay above the sub-step target (they are 0.6 and 1
+    // for the default target of 0.5).
+    m.piso.courant_warning = std::max(m.piso.courant_warning, 1.2 * spec.max_courant);
+    m.piso.courant_limit = courant_stop_for(spec.max_courant);
+    m.piso.execution = execution;
+    return m;
+}
+
 template <class Law, class Rolling, class Drag, class Scheme, class PressureSolver = fluid::solvers::Multigrid>
 BedModelOf<Law, Rolling, Drag, Scheme, PressureSolver> make_bed_model_of(const BedModelSpec& spec,
                                                                          particles::ParticleSet bed, Law law,
                                                                          Rolling rolling, Drag drag, Scheme scheme,
                                                                          PressureSolver solver = {}) {
     auto species = species_of<Law, Rolling>(bed, spec.material);
-    const ExecutionContext execution{spec.threads};
-    dem::DemSettings ds;
-    ds.time_step = spec.dt_dem;
-    ds.execution = execution;
-    dem::DemSolver<Law, Rolling> dem(std::move(bed), std::move(species), spec.column, ds, law, rolling);
-    coupling::CouplingSettings cs;
-    cs.superficial_velocity = spec.us;
-    cs.coupling_interval = spec.coupling_interval;
-    cs.inlet_ramp_time = spec.ramp_time;
-    cs.max_courant = spec.max_courant;
-    cs.void_fraction_rate = spec.void_fraction_rate;
-    cs.fluid_sampling = spec.fluid_sampling;
-    // The fluid's warning and error levels stay above the sub-step target (they are 0.6 and 1
-    // for the default target of 0.5).
-    fluid::PisoSettings piso;
-    piso.courant_warning = std::max(piso.courant_warning, 1.2 * spec.max_courant);
-    piso.courant_limit = courant_stop_for(spec.max_courant);
-    piso.execution = execution;
+    const ModelSettings m = model_settings(spec);
+    dem::DemSolver<Law, Rolling> dem(std::move(bed), std::move(species), spec.column, m.dem, law, rolling);
     return BedModelOf<Law, Rolling, Drag, Scheme, PressureSolver>(
         std::move(dem),
-        fluid::make_vans_piso(fluid::Grid(spec.column, spec.cells), spec.medium, piso, std::move(solver)),
-        spec.medium, cs, drag, scheme);
+        fluid::make_vans_piso(fluid::Grid(spec.column, spec.cells), spec.medium, m.piso, std::move(solver)),
+        spec.medium, m.coupling, drag, scheme);
 }
 
 /// The model with the study's contact and rolling laws (bench_cfd_dem's).

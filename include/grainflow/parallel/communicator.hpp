@@ -80,6 +80,20 @@ public:
         return s;
     }
 
+    /// v[k] replaced by the sum over the ranks of their v[k], in rank order (every rank passes
+    /// the same length), the same on every rank.
+    void sum_ordered_in_place(std::span<double> v) const {
+        const std::size_t n = v.size();
+        summed_.resize(n * static_cast<std::size_t>(size_));
+        MPI_Allgather(v.data(), byte_count(n * sizeof(double)), MPI_BYTE, summed_.data(),
+                      byte_count(n * sizeof(double)), MPI_BYTE, comm_);
+        for (std::size_t k = 0; k < n; ++k) {
+            double s = 0.0;
+            for (std::size_t q = 0; q < static_cast<std::size_t>(size_); ++q) s += summed_[q * n + k];
+            v[k] = s;
+        }
+    }
+
     /// Every rank's value, in rank order, on every rank.
     template <class T>
     std::vector<T> all_gather(const T& v) const {
@@ -251,6 +265,7 @@ private:
     // Message scratch, kept between exchanges (the run's buffers are its own, not shared).
     mutable std::vector<int> counts_, layout_;
     mutable std::vector<MPI_Request> requests_;
+    mutable std::vector<double> summed_;
     mutable std::vector<unsigned char> packed_;
 };
 
@@ -264,8 +279,20 @@ void on_every_rank(const Communicator& comm, std::string_view what, F&& f) {
     } catch (const std::exception& e) {
         problem = e.what();
     }
-    if (comm.any(!problem.empty()))
-        throw error(problem.empty() ? fmt::format("{}: another rank failed", what) : fmt::format("{}: {}", what, problem));
+    if (!comm.any(!problem.empty())) return;
+    // Every rank throws the lowest failing rank's message (cut at 1000 characters).
+    struct Text {
+        char text[1000];
+    };
+    Text mine{};
+    std::strncpy(mine.text, problem.c_str(), sizeof mine.text - 1);
+    const std::vector<Text> all = comm.all_gather(mine);
+    for (std::size_t r = 0; r < all.size(); ++r)
+        if (all[r].text[0] != '\0')
+            throw error(r == static_cast<std::size_t>(comm.rank())
+                            ? fmt::format("{}: {}", what, problem)
+                            : fmt::format("{}: rank {}: {}", what, r, std::string(all[r].text)));
+    throw error(fmt::format("{}: another rank failed", what));
 }
 
 /// Runs a program's body on every rank and returns its exit code, the same on every rank: 0,

@@ -153,6 +153,9 @@ public:
     /// This rank's particles: the first owned_count() of the local solver's (then its ghosts).
     std::size_t owned_count() const { return owned_; }
     std::size_t ghost_count() const { return solver_ ? solver_->particles().size() - owned_ : 0; }
+    /// The ghosts the other ranks send this one, held or not: a rank that owns no particle has
+    /// no local solver and drops them (the DEM needs them only for contacts with owned ones).
+    std::size_t ghosts_sent_here() const { return ghost_recv_.size(); }
     std::size_t total_count() const { return total_particles_; }
     std::uint64_t step_count() const { return steps_; }
     std::uint64_t redistributions() const { return redistributions_; }
@@ -188,7 +191,8 @@ public:
         for (std::size_t q = 0; q < value_out_.size(); ++q)
             for (std::uint32_t i : ghost_send_[q]) value_out_[q].push_back(values[i]);
         comm_.all_to_all_known(value_out_, ghost_counts_, value_in_);
-        for (std::size_t k = 0; k < value_in_.size(); ++k) values[ghost_recv_[k]] = value_in_[k];
+        if (solver_)  // a rank without one holds no ghosts (values is empty)
+            for (std::size_t k = 0; k < value_in_.size(); ++k) values[ghost_recv_[k]] = value_in_[k];
     }
 
     /// The largest owned count over the mean: 1 for a balanced decomposition (collective: every
