@@ -264,6 +264,12 @@ add_test(NAME "programs: the repeated settle_bed's packing equals the first's"
 set_tests_properties("programs: the repeated settle_bed's packing equals the first's" PROPERTIES
   FIXTURES_REQUIRED settle_bed_case_run)
 
+# A test that runs the CMake script SCRIPT on the outputs A and B of the tests FIXTURES.
+function(add_comparison_test name script a b fixtures)
+  add_test(NAME "${name}" COMMAND ${CMAKE_COMMAND} -DA=${a} -DB=${b} -P ${script})
+  set_tests_properties("${name}" PROPERTIES FIXTURES_REQUIRED "${fixtures}")
+endfunction()
+
 # settle_bed_mpi (-DGRAINFLOW_MPI=ON): the same small poured bed on 2 ranks, whose progress line
 # names each rank's particles; its settled bed holds the same 90 beads as settle_bed's at the same
 # holdup (within 2 %: the ranks sum the contact forces in another order, so the pour is not the
@@ -307,11 +313,9 @@ if(hi_ppm GREATER bound)
 endif()
 message(STATUS "${na} particles; holdups ${ha} and ${hb}")
 ]=])
-  add_test(NAME "programs: settle_bed_mpi's bed holds settle_bed's 90 beads at its holdup (2 %)"
-           COMMAND ${CMAKE_COMMAND} -DA=${_ex_work}/settle_bed/summary.json -DB=${_ex_work}/settle_bed_mpi/summary.json
-                   -P ${_same_bed})
-  set_tests_properties("programs: settle_bed_mpi's bed holds settle_bed's 90 beads at its holdup (2 %)" PROPERTIES
-    FIXTURES_REQUIRED "settle_bed_run;settle_bed_mpi_run")
+  add_comparison_test("programs: settle_bed_mpi's bed holds settle_bed's 90 beads at its holdup (2 %)" ${_same_bed}
+                      ${_ex_work}/settle_bed/summary.json ${_ex_work}/settle_bed_mpi/summary.json
+                      "settle_bed_run;settle_bed_mpi_run")
 endif()
 
 # water_bed_mpi (-DGRAINFLOW_MPI=ON): the short run of the lattice packing on 2 ranks, its progress
@@ -370,11 +374,9 @@ foreach(i RANGE 1 ${last})
 endforeach()
 message(STATUS "${last} rows agree")
 ]=])
-  add_test(NAME "programs: water_bed_mpi's bed height and pressure drop are water_bed's"
-           COMMAND ${CMAKE_COMMAND} -DA=${_ex_work}/water_bed_mpi/timeseries.csv -DB=${_ex_work}/water_bed_plain/timeseries.csv
-                   -P ${_same_series})
-  set_tests_properties("programs: water_bed_mpi's bed height and pressure drop are water_bed's" PROPERTIES
-    FIXTURES_REQUIRED "water_bed_mpi_run;water_bed_plain_run")
+  add_comparison_test("programs: water_bed_mpi's bed height and pressure drop are water_bed's" ${_same_series}
+                      ${_ex_work}/water_bed_mpi/timeseries.csv ${_ex_work}/water_bed_plain/timeseries.csv
+                      "water_bed_mpi_run;water_bed_plain_run")
   add_test(NAME "programs: water_bed_mpi stopped at its checkpoint"
            COMMAND ${_mpirun} $<TARGET_FILE:water_bed_mpi> ${_wbm_opts} --end-time 0.005 --out ${_ex_work}/water_bed_mpi_cont)
   set_tests_properties("programs: water_bed_mpi stopped at its checkpoint" PROPERTIES
