@@ -391,6 +391,12 @@ message(STATUS "${last} rows agree")
                    ${_ex_work}/water_bed_mpi_cont/timeseries.csv)
   set_tests_properties("programs: water_bed_mpi continued equals the straight run" PROPERTIES
     FIXTURES_REQUIRED "water_bed_mpi_run;water_bed_mpi_cont")
+  add_test(NAME "programs: water_bed_mpi --restart with other physics is refused"
+           COMMAND ${_mpirun} $<TARGET_FILE:water_bed_mpi> ${_wbm_opts} --end-time 0.01 --us-over-umf 2
+                   --out ${_ex_work}/water_bed_mpi_other --restart ${_ex_work}/water_bed_mpi_cont/checkpoint)
+  set_tests_properties("programs: water_bed_mpi --restart with other physics is refused" PROPERTIES
+    FIXTURES_REQUIRED water_bed_mpi_cont PROCESSORS 2 TIMEOUT 60 ENVIRONMENT "${_mpi_env}"
+    PASS_REGULAR_EXPRESSION "error: --restart: the run was started with no other option and this one gives --us-over-umf=2")
   add_test(NAME "programs: water_bed_mpi refuses a decomposition of another rank count"
            COMMAND ${_mpirun} $<TARGET_FILE:water_bed_mpi> ${_wbm_opts} --end-time 0.01 --decomposition 1,1,3
                    --out ${_ex_work}/water_bed_mpi_bad)

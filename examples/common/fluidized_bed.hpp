@@ -21,6 +21,9 @@ app::Options make_options(const char* name, const media::Fluid& default_medium);
 /// The options of a run continued with --restart: those of the run in the checkpoint, with the
 /// continuable ones (end time, output, threads, ...) as given now.
 app::Options continued_options(const app::Options& given, const char* name, const media::Fluid& medium);
+/// Whether a continued run (--restart) may give `option` otherwise than the run it continues
+/// (end time, output, threads, ...); every other option is the run's own.
+bool continuable(std::string_view option);
 /// The model the options of water_bed or air_bed describe.
 BedModelSpec model_spec_from(const app::Options& opt, const media::Fluid& default_medium);
 

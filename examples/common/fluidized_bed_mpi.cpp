@@ -20,7 +20,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fmt/core.h>
+#include <algorithm>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <limits>
 #include <optional>
@@ -90,6 +92,31 @@ inline Cuts cuts_for(const parallel::Communicator& world, const app::Options& op
     return c;
 }
 
+/// A continued run's options against those its run was started with (`started`: one
+/// `--name=value` per line, as RunSpec::arguments), the continuable ones aside: a restart with
+/// other physics would continue a run that never was.
+inline void check_same_run(const std::string& started, const std::string& given, const std::filesystem::path& file) {
+    auto lines = [](const std::string& text) {
+        std::vector<std::string> out;
+        std::stringstream in(text);
+        std::string line;
+        while (std::getline(in, line))
+            if (line.size() > 2 && !continuable(line.substr(2, line.find('=') - 2))) out.push_back(line);
+        std::sort(out.begin(), out.end());
+        return out;
+    };
+    const std::vector<std::string> a = lines(started), b = lines(given);
+    if (a == b) return;
+    std::vector<std::string> only_started, only_given;
+    std::set_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(only_started));
+    std::set_difference(b.begin(), b.end(), a.begin(), a.end(), std::back_inserter(only_given));
+    grainflow::detail::fail("--restart: the run was started with {} and this one gives {}: give the run's own options "
+                            "again (listed in {}), changing only the end time, output, threads, progress or checkpoint "
+                            "interval",
+                            only_started.empty() ? std::string("no other option") : only_started.front(),
+                            only_given.empty() ? std::string("no such option") : only_given.front(), file.string());
+}
+
 /// The rows of a timeseries.csv (after its header), as numbers.
 inline std::vector<std::vector<double>> read_series(const std::filesystem::path& path) {
     std::ifstream in(path);
@@ -126,7 +153,8 @@ int run_fluidized_bed_mpi(int argc, char** argv, const char* name, const media::
             throw error("cannot silence the output of the ranks above 0 (/dev/null)");
         if (!app::parse_with_case(opt, argc, argv)) return 0;
         refuse_one_rank_options(opt, name);
-        const std::filesystem::path restart = opt.text("restart");
+        std::filesystem::path restart = std::filesystem::path(opt.text("restart")).lexically_normal();
+        if (!restart.empty() && !restart.has_filename()) restart = restart.parent_path();  // "dir/" -> "dir"
         if (!restart.empty() && !std::filesystem::exists(restart / "checkpoint_index.txt"))
             grainflow::detail::fail("--restart {}: no checkpoint_index.txt there; give the checkpoint folder of a run "
                                     "of {} (<out>/checkpoint)",
@@ -139,9 +167,22 @@ int run_fluidized_bed_mpi(int argc, char** argv, const char* name, const media::
         // poured and settled over the ranks.
         const auto wall_start = clock::now();
         particles::ParticleSet bed;
+        // A continued run is the run it continues: the same options but the continuable ones.
+        const std::filesystem::path run_options = restart / "run_options.txt";
+        if (!restart.empty()) {
+            std::ifstream in(run_options);
+            if (!in)
+                grainflow::detail::fail("--restart {}: {} is missing; give the checkpoint folder of a run of {}",
+                                        restart.string(), run_options.string(), name);
+            const std::string started((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+            check_same_run(started, spec.arguments, run_options);
+        }
+        // Without --packing a continued run rebuilds its model on the packing its start settled,
+        // beside its checkpoint folder.
         const std::filesystem::path packing =
-            !opt.text("packing").empty() ? std::filesystem::path(opt.text("packing"))
-                                         : (!restart.empty() ? spec.out / "packing.csv" : std::filesystem::path());
+            !opt.text("packing").empty()
+                ? std::filesystem::path(opt.text("packing"))
+                : (!restart.empty() ? restart.parent_path() / "packing.csv" : std::filesystem::path());
         if (!packing.empty()) {
             bed = io::read_packing_csv(packing, spec.column, spec.material.density);
         } else {
@@ -203,9 +244,14 @@ int run_fluidized_bed_mpi(int argc, char** argv, const char* name, const media::
                    spec.column.describe(), spec.cells[0], spec.cells[1], spec.cells[2], spec.medium.name, spec.us,
                    spec.us / spec.umf, weight, spec.end_time);
 
-        std::filesystem::create_directories(spec.out);
-        if (world.rank() == 0)
+        std::filesystem::create_directories(spec.out / "checkpoint");
+        if (world.rank() == 0) {
             io::write_text_atomically(spec.out / "case.toml", [&](std::ostream& os) { os << spec.resolved_case; });
+            // What a --restart of this run must give again.
+            if (restart.empty() || std::filesystem::absolute(restart) != std::filesystem::absolute(spec.out / "checkpoint"))
+                io::write_text_atomically(spec.out / "checkpoint" / "run_options.txt",
+                                          [&](std::ostream& os) { os << spec.arguments; });
+        }
         // Rank 0 writes the series; a continued run drops what the run wrote after its checkpoint.
         std::optional<io::CsvSeries> series;
         if (world.rank() == 0)
