@@ -60,6 +60,15 @@ struct Setup {
     geometry::Column column = geometry::Column::cylinder(0.03, 0.08);
     std::array<int, 3> cells{9, 9, 24};
     particles::ParticleSet bed = loose_bed(column, 500);
+    /// The same bed in a box column 0.03 x 0.024 m (its cells as near cubic).
+    static Setup box() {
+        Setup s;
+        s.column = geometry::Column::box(0.03, 0.024, 0.08);
+        s.cells = {9, 7, 24};
+        s.bed = loose_bed(s.column, 500);
+        s.grid = fluid::Grid(s.column, s.cells);
+        return s;
+    }
     media::Fluid water = media::water();
     dem::DemSettings dem = testing::settings(2e-6, gravity_vector());
     coupling::CouplingSettings coupling{.superficial_velocity = 0.04, .coupling_interval = 20};
@@ -71,9 +80,8 @@ struct Setup {
 /// slabs are balanced by the particles, so the cuts run through the bed (2 ranks: one, 3 ranks:
 /// two); the fluid's are those (`fluid_by_cells` false) or equal slabs of cells, which put the
 /// cuts above the bed and most of it on the lowest rank's fluid.
-void follows_one_rank(bool fluid_by_cells) {
+void follows_one_rank(bool fluid_by_cells, const Setup& s = {}) {
     const parallel::Communicator comm;
-    const Setup s;
     const auto species = testing::glass_species(0.9, 0.3, 0.05);
     OneRank one(dem::DemSolver<>(s.bed, species, s.column, s.dem), fluid::make_vans_piso(s.grid, s.water, s.piso),
                 s.water, s.coupling);
@@ -163,6 +171,10 @@ TEST_CASE("coupled model over ranks: a bed in a water flow follows the one-rank 
 TEST_CASE("coupled model over ranks: the fluid cut by cells, the particles by their count, follows the one-rank run",
           "[mpi][coupled]") {
     follows_one_rank(true);
+}
+
+TEST_CASE("coupled model over ranks: a box column, two cuts, follows the one-rank run", "[mpi][coupled]") {
+    follows_one_rank(true, Setup::box());
 }
 
 TEST_CASE("coupled model over ranks: a run restored from its checkpoint continues bit for bit", "[mpi][coupled][restart]") {
