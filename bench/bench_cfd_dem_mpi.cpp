@@ -149,21 +149,13 @@ int main(int argc, char** argv) {
                     const int k = std::clamp(static_cast<int>((x.z() - grid.origin().z()) / grid.dz()), 0, grid.nz() - 1);
                     work[static_cast<std::size_t>(k)] += opt.real("particle-over-cell");
                 }
-                for (int k = 0; k < grid.nz(); ++k)
-                    for (Index c = grid.layer_size() * k; c < grid.layer_size() * (k + 1); ++c)
-                        work[static_cast<std::size_t>(k)] += grid.is_open(c) ? 1.0 : 0.0;
+                const std::vector<double> open = parallel::open_cells_per_layer(grid);
+                for (std::size_t k = 0; k < work.size(); ++k) work[k] += open[k];
                 blocks.balance_layers(2, work);
             }
-            parallel::BlockDecomposition fluid_blocks = blocks;
-            if (opt.text("fluid-cuts") == "cells") {
-                std::vector<double> open(static_cast<std::size_t>(grid.nz()), 0.0);
-                for (int k = 0; k < grid.nz(); ++k)
-                    for (Index c = grid.layer_size() * k; c < grid.layer_size() * (k + 1); ++c)
-                        open[static_cast<std::size_t>(k)] += grid.is_open(c) ? 1.0 : 0.0;
-                fluid_blocks = parallel::BlockDecomposition({1, 1, world.size()}, spec.cells, box.lo, box.hi,
-                                                            world.size(), 0.0);
-                fluid_blocks.balance_layers(2, open, 4);  // two multigrid levels coarsened on the ranks
-            }
+            const parallel::BlockDecomposition fluid_blocks = opt.text("fluid-cuts") == "cells"
+                                                                  ? parallel::slabs_by_open_cells(grid, world.size())
+                                                                  : blocks;
             const auto slab = parallel::GridSlab::of(world, fluid_blocks);
             fluid::PisoSettings piso = one.fluid().settings();
             piso.execution = ExecutionContext{1};

@@ -37,15 +37,10 @@ int main(int argc, char** argv) {
         const geometry::Column column = programs::column_from(opt);
         const dem::LayeredBedSpec spec = programs::settling_spec(opt);
         const std::filesystem::path out = opt.text("out");
-        parallel::SettlingDecomposition cut;
-        cut.ranks = opt.text("decomposition").empty() ? parallel::RankGrid{1, 1, world.size()}
-                                                      : parallel::parse_decomposition(opt.text("decomposition"));
-        // The cuts fall on cells as thick as the thinnest block allowed (the contact cut-off
-        // 2 r_max plus the skin, 0.4 r_min), so the slabs balance to a cell of that size.
-        const geometry::Box3 box = column.bounding_box();
-        const double cell = std::max(spec.small.diameter, spec.large.diameter) +
-                            0.2 * std::min(spec.small.diameter, spec.large.diameter);
-        for (int a = 0; a < 3; ++a) cut.cells[a] = std::max(1, static_cast<int>(box.extent()[a] / cell));
+        const parallel::SettlingDecomposition cut = parallel::SettlingDecomposition::of(
+            opt.text("decomposition").empty() ? parallel::RankGrid{1, 1, world.size()}
+                                              : parallel::parse_decomposition(opt.text("decomposition")),
+            column, spec);
         if (world.rank() == 0)
             fmt::print("settle_bed_mpi: {} ; {} kg of {} mm above {} kg of {} mm, density {} kg/m3; {} ranks ({},{},{})\n",
                        column.describe(), spec.small.mass, spec.small.diameter * 1e3, spec.large.mass,

@@ -5,6 +5,7 @@
 #include "fluidized_bed.hpp"
 #include "run_spec.hpp"
 #include <grainflow/app/case_file.hpp>
+#include <grainflow/correlations/fluidization.hpp>
 #include <grainflow/coupling/drag/di_felice.hpp>
 #include <grainflow/coupling/void_fraction/divided.hpp>
 #include <grainflow/io/atomic_file.hpp>
@@ -75,21 +76,11 @@ inline Cuts cuts_for(const parallel::Communicator& world, const app::Options& op
                                 "1,1,{} (slabs along the column axis)",
                                 ranks[0], ranks[1], ranks[2], world.size());
     const auto box = spec.column.bounding_box();
-    Cuts c{parallel::BlockDecomposition(ranks, spec.cells, box.lo, box.hi, world.size(),
-                                        parallel::min_block_thickness(bed, skin)),
-           parallel::BlockDecomposition(ranks, spec.cells, box.lo, box.hi, world.size(), 0.0)};
-    c.particles.balance(bed.position);
-    if (opt.text("fluid-cuts") == "particles") {
-        c.fluid = c.particles;
-    } else {
-        const fluid::Grid grid(spec.column, spec.cells);
-        std::vector<double> open(static_cast<std::size_t>(grid.nz()), 0.0);
-        for (int k = 0; k < grid.nz(); ++k)
-            for (Index cell = grid.layer_size() * k; cell < grid.layer_size() * (k + 1); ++cell)
-                open[static_cast<std::size_t>(k)] += grid.is_open(cell) ? 1.0 : 0.0;
-        c.fluid.balance_layers(2, open, 4);  // two multigrid levels coarsened on the ranks
-    }
-    return c;
+    parallel::BlockDecomposition particles(ranks, spec.cells, box.lo, box.hi, world.size(),
+                                           parallel::min_block_thickness(bed, skin));
+    particles.balance(bed.position);
+    if (opt.text("fluid-cuts") == "particles") return {particles, particles};
+    return {particles, parallel::slabs_by_open_cells(fluid::Grid(spec.column, spec.cells), world.size())};
 }
 
 /// A continued run's options against those its run was started with (`started`: one
@@ -189,12 +180,7 @@ int run_fluidized_bed_mpi(int argc, char** argv, const char* name, const media::
             dem::LayeredBedSpec s = bed_spec;
             s.threads = spec.threads;
             s.time_step = spec.dt_dem;  // the run's own step (fluidized_bed.cpp says why)
-            parallel::SettlingDecomposition cut;
-            cut.ranks = {1, 1, world.size()};
-            const geometry::Box3 box = spec.column.bounding_box();
-            const double cell = std::max(s.small.diameter, s.large.diameter) +
-                                0.2 * std::min(s.small.diameter, s.large.diameter);
-            for (int a = 0; a < 3; ++a) cut.cells[a] = std::max(1, static_cast<int>(box.extent()[a] / cell));
+            const auto cut = parallel::SettlingDecomposition::of({1, 1, world.size()}, spec.column, s);
             fmt::print("{}: no --packing given; settling the layered bed over {} ranks first\n", name, world.size());
             auto last = clock::now();
             auto [settled, report] = parallel::layered_binary_bed(world, cut, spec.column, s, [&](double t, double ke, const auto&) {
@@ -222,7 +208,7 @@ int run_fluidized_bed_mpi(int argc, char** argv, const char* name, const media::
         const auto slab = parallel::GridSlab::of(world, cuts.fluid);
         const double slab_thickness = bed.min_radius();  // the bed height's profile slabs, as water_bed's
         const std::size_t particles_initial = bed.size();
-        const double mass_initial = bed.total_mass();
+        const double weight = correlations::bed_weight_per_area(spec.medium, bed, spec.column);
         Model model(parallel::DistributedDem<>(world, cuts.particles, bed, species_of(bed, spec.material), spec.column, ds),
                     Model::Fluid(fluid::Grid(spec.column, spec.cells), {spec.medium.density, spec.medium.viscosity},
                                  ms.piso, parallel::SlabPressureSolver(slab), slab),
@@ -236,8 +222,6 @@ int run_fluidized_bed_mpi(int argc, char** argv, const char* name, const media::
         if (end_step <= coupling_step())
             grainflow::detail::fail("--end-time {} s is not after the run's time {:.6g} s: give a later end time",
                                     spec.end_time, model.time());
-        const double weight = (mass_initial * (1.0 - spec.medium.density / spec.material.density) * 9.81) /
-                              spec.column.cross_section_area();
         fmt::print("{}: {} particles on {} ranks (particles' slabs cut by their count, the fluid's {}); {}, grid "
                    "{}x{}x{}, {}; Us {:.4g} m/s = {:.3g} Umf; bed weight {:.1f} Pa; to t = {} s\n",
                    name, particles_initial, world.size(), opt.text("fluid-cuts") == "cells" ? "by cells" : "the same",
@@ -266,7 +250,6 @@ int run_fluidized_bed_mpi(int argc, char** argv, const char* name, const media::
         const long long series_every = steps_per(spec.analysis.every);
         const long long checkpoint_every = spec.checkpoint_every > 0 ? steps_per(spec.checkpoint_every) : 0;
         const double average_from = spec.average_from >= 0 ? spec.average_from : 0.5 * spec.end_time;
-        particles::ParticleSet scratch;
         std::vector<double> profile, z;
         double height = 0.0, dp = 0.0;
         const auto loop_start = clock::now();
@@ -276,9 +259,9 @@ int run_fluidized_bed_mpi(int argc, char** argv, const char* name, const media::
             model.step();
             const double t = static_cast<double>(s) * cfd_dt;
             height = parallel::bed_height_over_ranks(model.dem(), spec.column, slab_thickness,
-                                                     spec.analysis.bed_threshold, scratch, profile, z);
-            dp = parallel::mean_pressure_over_ranks(model.fluid(), 0.0) -
-                 parallel::mean_pressure_over_ranks(model.fluid(), height);
+                                                     spec.analysis.bed_threshold, profile, z);
+            const auto p = parallel::mean_pressures_over_ranks(model.fluid(), std::array<double, 2>{0.0, height});
+            dp = p[0] - p[1];
             if (!std::isfinite(dp) || !std::isfinite(height))
                 grainflow::detail::fail("the run over ranks went non-finite at t = {:.6g} s (pressure drop {} Pa, bed "
                                         "height {} m): check the time step and the Courant number",

@@ -18,7 +18,8 @@ namespace detail {
 /// Adds the volume of every sphere inside each horizontal slab [z_min + k dz, z_min + (k+1) dz)
 /// (spherical caps, exact) to `slab_volume(i, k)`, for particle i and slab k < bins.
 template <class Add>
-void add_slab_volumes(const particles::ParticleSet& p, double z_min, double z_max, std::size_t bins, Add&& slab_volume) {
+void add_slab_volumes(std::span<const Vec3> position, std::span<const double> radius, double z_min, double z_max,
+                      std::size_t bins, Add&& slab_volume) {
     if (!(z_max > z_min) || bins == 0)
         grainflow::detail::fail("solids fraction profile: range [{}, {}] m with {} bins is empty", z_min, z_max, bins);
     const double dz = (z_max - z_min) / static_cast<double>(bins);
@@ -27,8 +28,8 @@ void add_slab_volumes(const particles::ParticleSet& p, double z_min, double z_ma
         const double h = std::clamp(z - (zc - r), 0.0, 2.0 * r);
         return pi * h * h * (3.0 * r - h) / 3.0;
     };
-    for (std::size_t i = 0; i < p.size(); ++i) {
-        const double zc = p.position[i].z(), r = p.radius[i];
+    for (std::size_t i = 0; i < position.size(); ++i) {
+        const double zc = position[i].z(), r = radius[i];
         const double a = std::max(zc - r, z_min), b = std::min(zc + r, z_max);
         if (!(b > a)) continue;
         const auto k0 = static_cast<std::size_t>((a - z_min) / dz);
@@ -45,13 +46,19 @@ void add_slab_volumes(const particles::ParticleSet& p, double z_min, double z_ma
 /// particles: the exact volume of each sphere inside each slab (spherical caps), divided by
 /// area * dz. Writes `bins` values into `out` (resized; reuse it to avoid allocation). The
 /// cross-section average of the grid's solids fraction is the other source of a profile.
-inline void solids_fraction_profile(const particles::ParticleSet& p, double area, double z_min, double z_max,
-                                    std::size_t bins, std::vector<double>& out) {
+/// The spheres are given by their centres and radii (e.g. the first n of a particle set's).
+inline void solids_fraction_profile(std::span<const Vec3> position, std::span<const double> radius, double area,
+                                    double z_min, double z_max, std::size_t bins, std::vector<double>& out) {
     require_positive("cross-section area", area);
     out.assign(bins, 0.0);
-    detail::add_slab_volumes(p, z_min, z_max, bins, [&](std::size_t, std::size_t k, double v) { out[k] += v; });
+    detail::add_slab_volumes(position, radius, z_min, z_max, bins,
+                             [&](std::size_t, std::size_t k, double v) { out[k] += v; });
     const double dz = (z_max - z_min) / static_cast<double>(bins);
     for (double& v : out) v /= area * dz;
+}
+inline void solids_fraction_profile(const particles::ParticleSet& p, double area, double z_min, double z_max,
+                                    std::size_t bins, std::vector<double>& out) {
+    solids_fraction_profile(p.position, p.radius, area, z_min, z_max, bins, out);
 }
 
 /// The same per species: `out[s * bins + k]` is the solids fraction of species s in slab k, for
@@ -61,7 +68,7 @@ inline void solids_fraction_profiles_by_species(const particles::ParticleSet& p,
                                                 std::vector<double>& out) {
     require_positive("cross-section area", area);
     out.assign(static_cast<std::size_t>(species) * bins, 0.0);
-    detail::add_slab_volumes(p, z_min, z_max, bins, [&](std::size_t i, std::size_t k, double v) {
+    detail::add_slab_volumes(p.position, p.radius, z_min, z_max, bins, [&](std::size_t i, std::size_t k, double v) {
         if (p.species[i] < species) out[p.species[i] * bins + k] += v;
     });
     const double dz = (z_max - z_min) / static_cast<double>(bins);

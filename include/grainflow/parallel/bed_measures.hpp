@@ -9,39 +9,44 @@
 #include <grainflow/parallel/communicator.hpp>
 #include <grainflow/particles/particle_set.hpp>
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <span>
 #include <vector>
 
 namespace grainflow::parallel {
 
 /// analysis::bed_height_of_particles of the whole bed of a DistributedDem (`slab` the profile's
-/// slab thickness, the whole bed's smallest radius in the programs); `scratch`, `profile` and
-/// `z` are reused from call to call.
+/// slab thickness, the whole bed's smallest radius in the programs); `profile` and `z` are
+/// reused from call to call.
 template <class Dem>
 double bed_height_over_ranks(const Dem& dem, const geometry::Column& column, double slab, double threshold,
-                             particles::ParticleSet& scratch, std::vector<double>& profile, std::vector<double>& z) {
+                             std::vector<double>& profile, std::vector<double>& z) {
     const auto& p = dem.local_particles();
-    const auto owned = static_cast<std::ptrdiff_t>(dem.owned_count());
-    // The profile reads positions and radii only.
-    scratch.position.assign(p.position.begin(), p.position.begin() + owned);
-    scratch.radius.assign(p.radius.begin(), p.radius.begin() + owned);
+    const std::size_t owned = dem.owned_count();
     const auto bins = static_cast<std::size_t>(std::ceil(column.height() / slab));
-    analysis::solids_fraction_profile(scratch, column.cross_section_area(), 0.0, column.height(), bins, profile);
+    analysis::solids_fraction_profile(std::span<const Vec3>(p.position).first(owned),
+                                      std::span<const double>(p.radius).first(owned), column.cross_section_area(),
+                                      0.0, column.height(), bins, profile);
     dem.communicator().sum_ordered_in_place(profile);
     z.resize(bins);
     for (std::size_t k = 0; k < bins; ++k) z[k] = (k + 0.5) * column.height() / static_cast<double>(bins);
     return analysis::BedHeight::evaluate(z, profile, {.threshold = threshold});
 }
 
-/// fluid.mean_pressure_at(z) of a VansPiso on GridSlab, the same on every rank.
-template <class Fluid>
-double mean_pressure_over_ranks(const Fluid& fluid, double z) {
+/// fluid.mean_pressure_at(z[i]) of a VansPiso on GridSlab at each height, the same on every
+/// rank (one reduction for all).
+template <class Fluid, std::size_t N>
+std::array<double, N> mean_pressures_over_ranks(const Fluid& fluid, const std::array<double, N>& z) {
     const auto& g = fluid.grid();
-    const double s = (z - g.origin().z()) / g.dz() - 0.5;
-    const int k = std::clamp(static_cast<int>(std::floor(s)), 0, g.nz() - 1);  // the lower layer it reads
     const auto& d = fluid.domain();
-    const bool mine = k >= d.layer_begin() && k < d.layer_end();
-    return d.communicator().sum_ordered(mine ? fluid.mean_pressure_at(z) : 0.0);
+    std::array<double, N> mine{};
+    for (std::size_t i = 0; i < N; ++i) {
+        const double s = (z[i] - g.origin().z()) / g.dz() - 0.5;
+        const int k = std::clamp(static_cast<int>(std::floor(s)), 0, g.nz() - 1);  // the lower layer it reads
+        if (k >= d.layer_begin() && k < d.layer_end()) mine[i] = fluid.mean_pressure_at(z[i]);
+    }
+    return d.communicator().sum_ordered(mine);
 }
 
 }  // namespace grainflow::parallel

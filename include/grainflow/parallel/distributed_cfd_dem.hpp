@@ -193,8 +193,9 @@ private:
     /// the fluid's slab's from theirs.
     void map_volume() {
         const auto& p = dem_.local_particles();
-        // A rank that owns no particle drops its ghosts (parallel/distributed_dem.hpp), whose
-        // shares of volume in its layers the mapping would then miss.
+        // A particle that left the grid throws on its rank: every rank then throws. A rank that
+        // owns no particle drops its ghosts (parallel/distributed_dem.hpp), whose shares of
+        // volume in its layers the mapping would miss.
         on_every_rank(dem_.communicator(), "the mapping over ranks", [&] {
             if (dem_.owned_count() == 0 && dem_.ghosts_sent_here() > 0)
                 grainflow::detail::fail("rank {} owns no particle at t = {} s but is sent {} ghosts of its "
@@ -203,9 +204,8 @@ private:
                                         "rank to own particles (use fewer ranks for this bed)",
                                         dem_.communicator().rank(), dem_.time(), dem_.ghosts_sent_here(),
                                         particle_slab_.layer_begin(), particle_slab_.layer_end());
+            mapping_.map_volume(p);
         });
-        // A particle that left the grid throws on its rank: every rank then throws.
-        on_every_rank(dem_.communicator(), "the mapping over ranks", [&] { mapping_.map_volume(p); });
         // A share beyond the halo would be missing from its owner's sums and read wrong here.
         const int k0 = particle_slab_.layer_begin(), k1 = particle_slab_.layer_end();
         const Index layer = fluid_.grid().layer_size();

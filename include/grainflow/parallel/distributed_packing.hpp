@@ -7,6 +7,7 @@
 #include <grainflow/parallel/decomposition.hpp>
 #include <grainflow/parallel/distributed_dem.hpp>
 #include <algorithm>
+#include <array>
 #include <functional>
 #include <vector>
 #include <utility>
@@ -33,6 +34,18 @@ dem::BedReport report_of_bed(const DistributedDem<Law, Rolling>& dem) {
 struct SettlingDecomposition {
     RankGrid ranks{1, 1, 1};
     std::array<int, 3> cells{1, 1, 1};
+
+    /// `ranks` for the bed of `spec` in `column`: the cuts fall on cells as thick as the
+    /// thinnest block allowed (the contact cut-off 2 r_max plus the skin, 0.4 r_min), so the
+    /// slabs balance to a cell of that size.
+    static SettlingDecomposition of(RankGrid ranks, const geometry::Column& column, const dem::LayeredBedSpec& spec) {
+        SettlingDecomposition d{ranks};
+        const geometry::Box3 box = column.bounding_box();
+        const double cell = std::max(spec.small.diameter, spec.large.diameter) +
+                            0.2 * std::min(spec.small.diameter, spec.large.diameter);
+        for (int a = 0; a < 3; ++a) d.cells[a] = std::max(1, static_cast<int>(box.extent()[a] / cell));
+        return d;
+    }
 };
 
 /// Where poured particles will lie once settled, roughly, for cutting the blocks: the particles

@@ -96,6 +96,26 @@ private:
 
 static_assert(concepts::FluidDomain<GridSlab>);
 
+/// The open cells of each of the grid's layers: the fluid's work per layer, for
+/// BlockDecomposition::balance_layers.
+inline std::vector<double> open_cells_per_layer(const fluid::Grid& g) {
+    std::vector<double> open(static_cast<std::size_t>(g.nz()), 0.0);
+    for (int k = 0; k < g.nz(); ++k)
+        for (Index c = g.layer_size() * k; c < g.layer_size() * (k + 1); ++c)
+            open[static_cast<std::size_t>(k)] += g.is_open(c) ? 1.0 : 0.0;
+    return open;
+}
+
+/// The fluid's own cut of the grid into z-slabs for `rank_count` ranks: about equal open cells
+/// each, every cut on a multiple of 4 layers, so that DistributedMultigrid coarsens two levels on
+/// the ranks (a slab must start on an even layer for each level).
+inline BlockDecomposition slabs_by_open_cells(const fluid::Grid& g, int rank_count) {
+    const auto box = g.column().bounding_box();
+    BlockDecomposition d({1, 1, rank_count}, {g.nx(), g.ny(), g.nz()}, box.lo, box.hi, rank_count, 0.0);
+    d.balance_layers(2, open_cells_per_layer(g), 4);
+    return d;
+}
+
 /// The pressure solve of a VansPiso on GridSlab: the rank's slab of the whole-grid system (only
 /// its layers, and the coupling below them, are current: VansPiso builds those) solved over the
 /// ranks by DistributedMultigrid, the solution's halo layers then refreshed from the neighbours.
