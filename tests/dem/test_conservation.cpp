@@ -283,6 +283,20 @@ TEST_CASE("a time step above the Rayleigh limit is refused with the limit in the
                       Catch::Contains("above the Rayleigh limit"));
 }
 
+TEST_CASE("a negative neighbour-cell radius is refused naming the value", "[dem][input]") {
+    particles::ParticleSet p;
+    p.add({0, 0, 0.01}, 1.5e-3, 2230.0, 0);
+    dem::DemSettings bad = settings(1e-5);
+    bad.min_cell_radius = -1e-3;
+    CHECK_THROWS_WITH(dem::DemSolver<>(p, glass_species(0.6), geometry::Column::box(0.02, 0.02, 0.02), bad),
+                      Catch::Contains("min_cell_radius is -0.001 m"));
+    // Cells sized for a larger particle than any in the bed: the same contacts, bigger cells.
+    dem::DemSettings wide = settings(1e-5);
+    wide.min_cell_radius = 4e-3;
+    const dem::DemSolver<> dem(p, glass_species(0.6), geometry::Column::box(0.02, 0.02, 0.02), wide);
+    CHECK(dem.neighbor_search().grid().cell_size >= 2.0 * 4e-3);
+}
+
 TEST_CASE("a particle wholly outside the cylinder or non-finite stops the run with its id and step", "[dem][input]") {
     constexpr double r = 1.5e-3, rho = 2230.0, radius = 0.01;
     auto make = [&] {

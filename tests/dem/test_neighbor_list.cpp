@@ -1,5 +1,6 @@
 // The Verlet list against a brute-force search over all pairs: particles in cell order take the
-// half-stencil search, particles in any other order the full 27-cell one; both must list
+// half-stencil search, particles in a few cell-ordered runs the half stencil in their own run and
+// the whole one in later runs, particles in any other order the full 27-cell one; all must list
 // exactly the pairs within r_i + r_j + skin, each once, sorted. Then the DEM's neighbour search
 // over a run of moving polydisperse particles: at every rebuild the list is the brute-force one,
 // between rebuilds it holds every touching pair, and the histories follow their pairs and walls
@@ -84,6 +85,7 @@ TEST_CASE("the Verlet list holds exactly the pairs within the cut-off, in cell o
             dem::VerletList<dem::PairHistory<dem::rolling::None>> list;
             list.rebuild(x, r, skin, grid, b.cell_of, b.cell_start, b.members, {}, threads);
             require_equal(list, all_pairs(x, r, skin));
+            REQUIRE(list.cell_ordered_runs() == 0);
         }
         DYNAMIC_SECTION("in cell order (half stencil), " << threads << " thread(s)") {
             // Sort by cell, as the DEM does at a rebuild: members are then 0, 1, 2, ...
@@ -105,6 +107,30 @@ TEST_CASE("the Verlet list holds exactly the pairs within the cut-off, in cell o
             for (const auto& row : rows) pairs += row.size();
             REQUIRE(pairs > n);  // rows worth comparing: about 1.7 partners a particle
             require_equal(list, rows);
+            REQUIRE(list.cell_ordered_runs() == 1);
+        }
+        for (std::size_t runs : {2, 3, 4, 5}) {
+            DYNAMIC_SECTION("in " << runs << " runs each in cell order, " << threads << " thread(s)") {
+                // The particles dealt at random into `runs` groups, each sorted by cell, one after
+                // the other (the MPI decomposition's owned particles, then its ghosts): up to
+                // max_runs the runs are searched run by run, beyond it through the members.
+                const Binned first = bin(x, grid);
+                std::vector<std::vector<std::uint32_t>> groups(runs);
+                std::mt19937_64 deal(11);
+                for (std::size_t m = 0; m < n; ++m) groups[deal() % runs].push_back(first.members[m]);
+                std::vector<Vec3> xs;
+                std::vector<double> rs;
+                for (const auto& g : groups)
+                    for (std::uint32_t i : g) {
+                        xs.push_back(x[i]);
+                        rs.push_back(r[i]);
+                    }
+                const Binned b = bin(xs, grid);
+                dem::VerletList<dem::PairHistory<dem::rolling::None>> list;
+                list.rebuild(xs, rs, skin, grid, b.cell_of, b.cell_start, b.members, {}, threads);
+                require_equal(list, all_pairs(xs, rs, skin));
+                REQUIRE(list.cell_ordered_runs() == (runs <= list.max_runs ? runs : 0));
+            }
         }
     }
 }

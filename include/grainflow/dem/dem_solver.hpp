@@ -47,6 +47,10 @@ struct DemSettings {
     ExecutionContext execution{};
     /// Stop with run_error when a particle leaves the column or becomes non-finite.
     bool check_particles = true;
+    /// The neighbour cells are sized for particles of at least this radius, m (0: the largest
+    /// particle's). The MPI decomposition gives its ranks the bed's largest, so every rank's
+    /// cells are those its particles were sorted by.
+    double min_cell_radius = 0.0;
 };
 
 /// Wall-clock seconds spent in each part of the DEM step.
@@ -101,6 +105,9 @@ public:
                              p_.position[i].x(), p_.position[i].y(), p_.position[i].z(), column_.describe());
         }
         if (settings_.skin <= 0.0) settings_.skin = 0.4 * p_.min_radius();
+        if (!(settings_.min_cell_radius >= 0.0))
+            grainflow::detail::fail("min_cell_radius is {} m; it must be 0 (the largest particle's) or a radius, m",
+                                    settings_.min_cell_radius);
 #ifdef _OPENMP
         threads_ = settings_.execution.thread_count();
 #else
@@ -296,7 +303,7 @@ private:
             rayleigh_ = std::min(rayleigh_, dem::rayleigh_time_step(species_.material(p_.species[i]), p_.radius[i]));
         check_time_step(settings_.time_step, rayleigh_);
         const geometry::Box3 box = column_.bounding_box();
-        search_.set_cells(box.lo, box.hi, p_.max_radius());
+        search_.set_cells(box.lo, box.hi, std::max(p_.max_radius(), settings_.min_cell_radius));
     }
 
     void report_bad_particle() const {

@@ -55,6 +55,9 @@ public:
 
     std::size_t size() const { return partners.size(); }
     std::size_t particles() const { return offsets.size() - 1; }
+    /// The cell-ordered runs the last build searched (1: all in cell order; 0: more than
+    /// max_runs, searched through the members).
+    std::size_t cell_ordered_runs() const { return run_begin_.empty() ? 0 : run_begin_.size() - 1; }
 
     /// Rebuilds the list for positions `x` (radii `r`) with cells listed in `cell_start`/`members`
     /// (members of cell c are members[cell_start[c] .. cell_start[c+1])). `old_of_new[i]` is the
@@ -71,9 +74,17 @@ public:
         offsets.assign(n + 1, 0);
         // Particles in cell order (the DEM re-sorts them so at each rebuild): every partner j > i
         // then lies in i's own cell after it or in a cell of higher index, 13 of the 26 around,
-        // so half the stencil is searched. The list is the same either way.
-        bool cell_ordered = members.size() == n;
-        for (std::size_t m = 0; cell_ordered && m < n; ++m) cell_ordered = members[m] == m;
+        // so half the stencil is searched. Particles in a few cell-ordered runs (the MPI
+        // decomposition's owned particles, then its ghosts) search their own run so and every
+        // later run over the whole stencil: a later run's particles all have higher indices. Any
+        // other order takes the whole stencil through the members. The list is the same each way.
+        plan_runs(cell_of, grid.size());
+        const bool in_runs = !run_begin_.empty();
+        const std::size_t runs = in_runs ? run_begin_.size() - 1 : 0, stride = grid.size() + 1;
+        // Index range of cells c..d of run q: [start(q)[c], start(q)[d + 1]).
+        auto start = [&](std::size_t q) -> const std::uint32_t* {
+            return runs == 1 ? cell_start.data() : run_start_.data() + q * stride;
+        };
         const int nthreads = std::max(1, threads);
         thread_partners_.resize(nthreads);
         thread_begin_.assign(nthreads + 1, 0);
@@ -89,6 +100,7 @@ public:
             const std::size_t begin = n * t / nt, end = n * (t + 1) / nt;
             auto& local = thread_partners_[t];
             local.clear();
+            std::size_t run = 0;
             for (std::size_t i = begin; i < end; ++i) {
                 const std::size_t first = local.size();
                 const std::uint32_t c = cell_of[i];
@@ -103,8 +115,10 @@ public:
                         if ((xi - x[j]).squaredNorm() < cut * cut) local.push_back(j);
                     }
                 };
-                if (cell_ordered) {
-                    search(static_cast<std::uint32_t>(i) + 1, cell_start[c + 1]);
+                if (in_runs) {
+                    while (i >= run_begin_[run + 1]) ++run;
+                    const std::uint32_t* own = start(run);
+                    search(static_cast<std::uint32_t>(i) + 1, own[c + 1]);
                     for (int dk = 0; dk <= 1; ++dk) {
                         const int kk = ck + dk;
                         if (kk >= grid.nz) continue;
@@ -115,9 +129,19 @@ public:
                             const int i_lo = std::max(0, (dk || dj) ? ci - 1 : ci + 1), i_hi = std::min(grid.nx - 1, ci + 1);
                             if (i_lo > i_hi) continue;
                             const std::size_t row = (static_cast<std::size_t>(kk) * grid.ny + jj) * grid.nx;
-                            // Cells i_lo..i_hi of a row are contiguous, and so are their members.
-                            search(cell_start[row + i_lo], cell_start[row + i_hi + 1]);
+                            // Cells i_lo..i_hi of a row are contiguous, and so are their particles.
+                            search(own[row + i_lo], own[row + i_hi + 1]);
                         }
+                    }
+                    // Later runs in increasing cell order: their indices then increase too.
+                    const int i_lo = std::max(0, ci - 1), i_hi = std::min(grid.nx - 1, ci + 1);
+                    for (std::size_t q = run + 1; q < runs; ++q) {
+                        const std::uint32_t* later = start(q);
+                        for (int kk = std::max(0, ck - 1); kk <= std::min(grid.nz - 1, ck + 1); ++kk)
+                            for (int jj = std::max(0, cj - 1); jj <= std::min(grid.ny - 1, cj + 1); ++jj) {
+                                const std::size_t row = (static_cast<std::size_t>(kk) * grid.ny + jj) * grid.nx;
+                                search(later[row + i_lo], later[row + i_hi + 1]);
+                            }
                     }
                     offsets[i + 1] = static_cast<std::uint32_t>(local.size() - first);
                     continue;
@@ -161,7 +185,37 @@ public:
         }
     }
 
+    /// Most cell-ordered runs the list searches run by run; more take the whole stencil through
+    /// the members (each later run costs a whole stencil per particle).
+    static constexpr std::size_t max_runs = 4;
+
 private:
+    /// Splits 0..n-1 into the runs in which the cells do not decrease (run_begin_, with n last;
+    /// empty when there are more than max_runs) and, for two or more, each run's first index
+    /// in every cell (run_start_, grid.size() + 1 per run).
+    void plan_runs(std::span<const std::uint32_t> cell_of, std::size_t cells) {
+        const std::size_t n = cell_of.size();
+        run_begin_.assign(1, 0);
+        for (std::size_t i = 1; i < n; ++i) {
+            if (cell_of[i] >= cell_of[i - 1]) continue;
+            if (run_begin_.size() == max_runs) {
+                run_begin_.clear();
+                return;
+            }
+            run_begin_.push_back(static_cast<std::uint32_t>(i));
+        }
+        run_begin_.push_back(static_cast<std::uint32_t>(n));
+        const std::size_t runs = run_begin_.size() - 1;
+        if (runs == 1) return;  // cell_start is the one run's
+        run_start_.assign(runs * (cells + 1), 0);
+        for (std::size_t q = 0; q < runs; ++q) {
+            std::uint32_t* s = run_start_.data() + q * (cells + 1);
+            for (std::size_t i = run_begin_[q]; i < run_begin_[q + 1]; ++i) ++s[cell_of[i] + 1];
+            s[0] = run_begin_[q];
+            for (std::size_t c = 0; c < cells; ++c) s[c + 1] += s[c];
+        }
+    }
+
     /// The history the pair (i, j) had at the previous build, in the current orientation.
     History carried_history(std::size_t i, std::uint32_t j, std::span<const std::uint32_t> old_of_new) const {
         const std::uint32_t oi = old_of_new.empty() ? static_cast<std::uint32_t>(i) : old_of_new[i];
@@ -183,6 +237,7 @@ private:
     LargePageVector<History> old_history_;
     std::vector<std::vector<std::uint32_t>> thread_partners_;
     std::vector<std::size_t> thread_begin_;
+    std::vector<std::uint32_t> run_begin_, run_start_;
 };
 
 }  // namespace grainflow::dem

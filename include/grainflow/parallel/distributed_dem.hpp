@@ -109,6 +109,7 @@ public:
         check_particles_ = settings_.check_particles;
         settings_.check_particles = false;
         max_radius_ = all.max_radius();
+        settings_.min_cell_radius = max_radius_;  // the local lists' cells are order_grid_'s
         ghost_reach_ = 2.0 * max_radius_ + 1.5 * settings_.skin;
         total_particles_ = all.size();
         const geometry::Box3 box = column_.bounding_box();
