@@ -333,7 +333,7 @@ if(TARGET water_bed_mpi)
                    --out ${_ex_work}/water_bed_mpi)
   set_tests_properties("programs: water_bed_mpi runs the short run on 2 ranks" PROPERTIES
     FIXTURES_SETUP water_bed_mpi_run PROCESSORS 2 TIMEOUT 120 ENVIRONMENT "${_mpi_env}"
-    PASS_REGULAR_EXPRESSION "particles per rank [0-9]+ [0-9]+ \\(load imbalance [0-9.]+\\).*t = 0.01 s on 2 ranks, 388 particles")
+    PASS_REGULAR_EXPRESSION "particles per rank [0-9]+ [0-9]+ \\(load imbalance [0-9.]+, [0-9]+ rebalances\\).*t = 0.01 s on 2 ranks, 388 particles")
   add_test(NAME "programs: water_bed without analysers, for water_bed_mpi"
            COMMAND water_bed ${_wbm_opts} --end-time 0.01 --no-analyse --out ${_ex_work}/water_bed_plain)
   set_tests_properties("programs: water_bed without analysers, for water_bed_mpi" PROPERTIES

@@ -140,6 +140,11 @@ int run_fluidized_bed_mpi(int argc, char** argv, const char* name, const media::
         opt.add_choice("fluid-cuts", "cells", {"cells", "particles"},
                        "the fluid's slabs: by open cells at multiples of 4 layers (each phase balanced on its own; "
                        "the fields go between the two cuts each step), or the particles' slabs");
+        opt.add_double("rebalance-above", 1.05,
+                       "move the particles' cuts to balance their counts again whenever the load imbalance (largest "
+                       "owned count over the mean) is above this",
+                       {.min = 1.0});
+        opt.add_flag("keep-cuts", "keep the particles' cuts of the start all run (no rebalancing)");
         if (world.rank() != 0 && !std::freopen("/dev/null", "w", stdout))  // --help from rank 0 only
             throw error("cannot silence the output of the ranks above 0 (/dev/null)");
         if (!app::parse_with_case(opt, argc, argv)) return 0;
@@ -255,7 +260,11 @@ int run_fluidized_bed_mpi(int argc, char** argv, const char* name, const media::
         const auto loop_start = clock::now();
         const long long first_step = coupling_step();
         auto last_line = loop_start;
+        const double rebalance_above = opt.flag("keep-cuts") ? INFINITY : opt.real("rebalance-above");
         for (long long s = first_step + 1; s <= end_step; ++s) {
+            // A lifting or bubbling bed leaves the start's cuts behind within a few hundredths of
+            // a second; the counts decide, so a repeated run rebalances alike.
+            if (std::isfinite(rebalance_above)) model.rebalance(rebalance_above);
             model.step();
             const double t = static_cast<double>(s) * cfd_dt;
             height = parallel::bed_height_over_ranks(model.dem(), spec.column, slab_thickness,
@@ -288,8 +297,8 @@ int run_fluidized_bed_mpi(int argc, char** argv, const char* name, const media::
                 std::string per_rank;
                 for (auto n : owned) per_rank += fmt::format("{}{}", per_rank.empty() ? "" : " ", n);
                 fmt::print("  t = {:.4f} s of {} | wall {:.0f} s | {:.3g} simulated s per wall hour | dP {:.1f} Pa, "
-                           "H {:.4f} m | particles per rank {} (load imbalance {:.3f})\n",
-                           t, spec.end_time, wall, rate, dp, height, per_rank, imbalance);
+                           "H {:.4f} m | particles per rank {} (load imbalance {:.3f}, {} rebalances)\n",
+                           t, spec.end_time, wall, rate, dp, height, per_rank, imbalance, model.dem().rebalances());
                 std::fflush(stdout);
             }
         }
@@ -315,6 +324,7 @@ int run_fluidized_bed_mpi(int argc, char** argv, const char* name, const media::
             summary.set("program", std::string(name));
             summary.set("ranks", static_cast<std::size_t>(world.size()));
             summary.set("fluid_cuts", opt.text("fluid-cuts"));
+            summary.set("rebalances", static_cast<std::size_t>(model.dem().rebalances()));
             summary.set("particles", particles_end);
             summary.set("superficial_velocity_m_s", spec.us);
             summary.set("us_over_umf", spec.us / spec.umf);

@@ -2,8 +2,8 @@
 // runs the whole model alone, as the reference): a loose bed of two sizes falling into an upward
 // water flow, its particles migrating between the slabs, stepped for 60 coupling steps (2.4 ms). The
 // particles (by id), the fluid's pressure and velocities on every rank's own layers and the
-// exchange balance follow the one-rank run to rounding; a run restored from its checkpoint
-// continues bit for bit. Run with 1, 2 and 3 ranks.
+// exchange balance follow the one-rank run to rounding, also from a skewed cut rebalanced as it
+// runs; a run restored from its checkpoint continues bit for bit. Run with 1, 2 and 3 ranks.
 #include "../dem/dem_test_util.hpp"
 #include "slab_deviation.hpp"
 #include <catch2/catch.hpp>
@@ -69,6 +69,19 @@ struct Setup {
         s.grid = fluid::Grid(s.column, s.cells);
         return s;
     }
+    /// The particles' cuts at equal shares of the lowest `cut_layers` layers: the cylinder's
+    /// through the bed's lattice planes (layer 4 on 2 ranks, 3 and 5 on 3), which its falling
+    /// beads cross; the box's skewed (its 8 layers of beads: 2 ranks 1.45, 3 ranks 1.57 load
+    /// imbalance), with `rebalance`: the model rebalances above 1.05 before every coupling step.
+    int cut_layers = 8;
+    bool rebalance = false;
+    static Setup box_rebalanced() {
+        Setup s = box();
+        s.cut_layers = comm_size() == 2 ? 12 : 6;
+        s.rebalance = true;
+        return s;
+    }
+    static int comm_size() { return parallel::Communicator().size(); }
     media::Fluid water = media::water();
     dem::DemSettings dem = testing::settings(2e-6, gravity_vector());
     coupling::CouplingSettings coupling{.superficial_velocity = 0.04, .coupling_interval = 20};
@@ -76,9 +89,18 @@ struct Setup {
     fluid::Grid grid{column, cells};
 };
 
+/// The particles' blocks of a setup (Setup::cut_layers).
+parallel::BlockDecomposition particle_blocks(const parallel::Communicator& comm, const Setup& s) {
+    const double cutoff_and_skin = 2.0 * s.bed.max_radius() + 0.4 * s.bed.min_radius();
+    const auto box = s.column.bounding_box();
+    parallel::BlockDecomposition blocks({1, 1, comm.size()}, s.cells, box.lo, box.hi, comm.size(), cutoff_and_skin);
+    std::vector<double> lowest(static_cast<std::size_t>(s.cells[2]), 0.0);
+    std::fill(lowest.begin(), lowest.begin() + s.cut_layers, 1.0);
+    return blocks.balance_layers(2, lowest);
+}
+
 /// The coupled model over ranks against the one-rank model, 60 coupling steps. The particles'
-/// slabs are balanced by the particles, so the cuts run through the bed (2 ranks: one, 3 ranks:
-/// two); the fluid's are those (`fluid_by_cells` false) or equal slabs of cells, which put the
+/// cuts run through the bed (Setup::cut_layers; 2 ranks: one, 3 ranks: two); the fluid's are those (`fluid_by_cells` false) or equal slabs of cells, which put the
 /// cuts above the bed and most of it on the lowest rank's fluid.
 void follows_one_rank(bool fluid_by_cells, const Setup& s = {}) {
     const parallel::Communicator comm;
@@ -86,10 +108,8 @@ void follows_one_rank(bool fluid_by_cells, const Setup& s = {}) {
     OneRank one(dem::DemSolver<>(s.bed, species, s.column, s.dem), fluid::make_vans_piso(s.grid, s.water, s.piso),
                 s.water, s.coupling);
 
-    const double cutoff_and_skin = 2.0 * s.bed.max_radius() + 0.4 * s.bed.min_radius();
+    const parallel::BlockDecomposition blocks = particle_blocks(comm, s);
     const auto box = s.column.bounding_box();
-    parallel::BlockDecomposition blocks({1, 1, comm.size()}, s.cells, box.lo, box.hi, comm.size(), cutoff_and_skin);
-    blocks.balance(s.bed.position);
     const parallel::BlockDecomposition fluid_blocks =
         fluid_by_cells ? parallel::BlockDecomposition({1, 1, comm.size()}, s.cells, box.lo, box.hi, comm.size(), 0.0)
                        : blocks;
@@ -103,8 +123,10 @@ void follows_one_rank(bool fluid_by_cells, const Setup& s = {}) {
 
     const int k0 = slab.layer_begin(), k1 = slab.layer_end();
     const Index cells = s.grid.layer_size();
+    const double start_imbalance = dist.dem().load_imbalance();
     for (int step = 1; step <= 60; ++step) {
         one.step();
+        if (s.rebalance) dist.rebalance(1.05);
         dist.step();
         if (step % 20 != 0) continue;
         // The particles, gathered by id on rank 0.
@@ -134,7 +156,9 @@ void follows_one_rank(bool fluid_by_cells, const Setup& s = {}) {
         const auto& xb = one.exchange();
         const double drag = (xa.drag_on_particles - xb.drag_on_particles).norm() / xb.drag_on_particles.norm();
         const double on_fluid = (xa.drag_on_fluid - xb.drag_on_fluid).norm() / xb.drag_on_fluid.norm();
-        INFO("ranks " << comm.size() << (fluid_by_cells ? ", fluid cut by cells" : ", one cut")
+        INFO("ranks " << comm.size() << (fluid_by_cells ? ", fluid cut by cells" : ", one cut") << ", particles' layers here ["
+                      << dist.dem().decomposition().cell_begin(comm.rank())[2] << ", "
+                      << dist.dem().decomposition().cell_end(comm.rank())[2] << ")"
                       << ", coupling step " << step << ", redistributions "
                       << dist.dem().redistributions() << ", owned here " << dist.dem().owned_count() << ", ghosts "
                       << dist.dem().ghost_count());
@@ -160,6 +184,13 @@ void follows_one_rank(bool fluid_by_cells, const Setup& s = {}) {
     CHECK(dist.exchange().drag_on_particles.z() > 0.1 * s.bed.total_mass() * 9.81);
     CHECK(dist.dem().redistributions() >= 2);
     if (comm.size() > 1) CHECK(comm.sum_ordered(dist.dem().migrations()) > 0);
+    if (s.rebalance && comm.size() > 1) {
+        // The skewed start was rebalanced: the cuts moved and the counts are nearer equal.
+        INFO("load imbalance at the start " << start_imbalance << ", at the end " << dist.dem().load_imbalance());
+        CHECK(start_imbalance > 1.15);
+        CHECK(dist.dem().rebalances() >= 1);
+        CHECK(dist.dem().load_imbalance() < 1.0 + 0.5 * (start_imbalance - 1.0));
+    }
 }
 
 }  // namespace
@@ -173,18 +204,22 @@ TEST_CASE("coupled model over ranks: the fluid cut by cells, the particles by th
     follows_one_rank(true);
 }
 
-TEST_CASE("coupled model over ranks: a box column, two cuts, follows the one-rank run", "[mpi][coupled]") {
-    follows_one_rank(true, Setup::box());
+// The box column's run also starts from skewed cuts (the box bed is taller than the cylinder's:
+// room for them) and rebalances.
+TEST_CASE("coupled model over ranks: a box column, two cuts from a skewed start rebalanced every step, follows the "
+          "one-rank run",
+          "[mpi][coupled]") {
+    follows_one_rank(true, Setup::box_rebalanced());
 }
 
-TEST_CASE("coupled model over ranks: a run restored from its checkpoint continues bit for bit", "[mpi][coupled][restart]") {
+namespace {
+
+/// Checkpointed after 25 coupling steps, then 25 more, straight and from the checkpoint: the
+/// particles, every fluid field a rank holds and the exchange bit for bit.
+void continues_bit_for_bit(const Setup& s) {
     const parallel::Communicator comm;
-    const Setup s;
     const auto species = testing::glass_species(0.9, 0.3, 0.05);
-    const double cutoff_and_skin = 2.0 * s.bed.max_radius() + 0.4 * s.bed.min_radius();
-    const auto box = s.column.bounding_box();
-    parallel::BlockDecomposition blocks({1, 1, comm.size()}, s.cells, box.lo, box.hi, comm.size(), cutoff_and_skin);
-    blocks.balance(s.bed.position);
+    const parallel::BlockDecomposition blocks = particle_blocks(comm, s);
     const auto slab = parallel::GridSlab::of(comm, blocks);
     auto start = [&] {
         return OverRanks(parallel::DistributedDem<>(comm, blocks, s.bed, species, s.column, s.dem),
@@ -192,20 +227,26 @@ TEST_CASE("coupled model over ranks: a run restored from its checkpoint continue
                                           parallel::SlabPressureSolver(slab), slab),
                          s.water, s.coupling);
     };
-    const auto dir = std::filesystem::temp_directory_path() / fmt::format("grainflow_mpi_coupled_restart_{}", comm.size());
+    const auto dir = std::filesystem::temp_directory_path() /
+                     fmt::format("grainflow_mpi_coupled_restart_{}_{}", comm.size(), s.rebalance);
+    auto step = [&](OverRanks& m) {
+        if (s.rebalance) m.rebalance(1.05);
+        m.step();
+    };
     if (comm.rank() == 0) std::filesystem::remove_all(dir);
     comm.barrier();
 
     // Checkpointed after 25 coupling steps (500 DEM steps, two redistributions behind it), then
     // 25 more, straight and from the checkpoint.
     OverRanks straight = start();
-    for (int step = 0; step < 25; ++step) straight.step();
+    for (int k = 0; k < 25; ++k) step(straight);
     parallel::write_checkpoint(dir, straight);
-    for (int step = 0; step < 25; ++step) straight.step();
+    for (int k = 0; k < 25; ++k) step(straight);
     OverRanks continued = start();
     parallel::read_checkpoint(dir, continued);
     CHECK(continued.step_count() == 25u * static_cast<unsigned>(s.coupling.coupling_interval));
-    for (int step = 0; step < 25; ++step) continued.step();
+    CHECK(continued.dem().decomposition().same_cuts(straight.dem().decomposition()));
+    for (int k = 0; k < 25; ++k) step(continued);
 
     const auto a = straight.dem().gather(), b = continued.dem().gather();
     double same_particles = 1.0;
@@ -241,8 +282,20 @@ TEST_CASE("coupled model over ranks: a run restored from its checkpoint continue
     CHECK(straight.dem().redistributions() == continued.dem().redistributions());
     // The 25 steps after the checkpoint moved the bed (the comparison is not of a bed at rest).
     CHECK(straight.dem().redistributions() >= 2);
+    if (s.rebalance && comm.size() > 1) CHECK(straight.dem().rebalances() >= 1);
     comm.barrier();
     if (comm.rank() == 0) std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+
+TEST_CASE("coupled model over ranks: a run restored from its checkpoint continues bit for bit", "[mpi][coupled][restart]") {
+    continues_bit_for_bit(Setup{});
+}
+
+TEST_CASE("coupled model over ranks: a rebalanced run restored from its checkpoint continues bit for bit, on its cuts",
+          "[mpi][coupled][restart]") {
+    continues_bit_for_bit(Setup::box_rebalanced());
 }
 
 TEST_CASE("coupled model over ranks: particles cut otherwise than on the fluid's layers are refused", "[mpi][coupled]") {

@@ -324,3 +324,14 @@ TEST_CASE("a run restored from its checkpoint continues bit for bit, on the rank
     world.barrier();
     if (world.rank() == 0) std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("a rebalance threshold below 1 is refused naming it; a balanced run's cuts stay", "[mpi][dem]") {
+    const auto column = geometry::Column::box(0.03, 0.02, 0.06);
+    const auto all = loose_bed(column, 600, 11);
+    const auto blocks = slabs_for(column, {1, 1, world.size()}, {9, 6, 20}, 3.2e-3);
+    parallel::DistributedDem<> dem(world, blocks, all, glass_species(0.9, 0.3, 0.05), column, settings(2e-6, gravity_vector()));
+    CHECK_THROWS_WITH(dem.rebalance(0.9), Catch::Contains("a rebalance threshold of 0.9 is out of range"));
+    // Above the imbalance the run has, nothing moves.
+    CHECK_FALSE(dem.rebalance(dem.load_imbalance() + 0.01));
+    CHECK(dem.rebalances() == 0);
+}

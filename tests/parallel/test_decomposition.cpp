@@ -115,8 +115,9 @@ TEST_CASE("balanced slabs share a bed in a tall column evenly and stay thick eno
 
 TEST_CASE("slabs balanced by the work of each layer", "[parallel]") {
     // A coupled step's work: the bed's 40 lowest layers cost 4 units each (particles and fluid),
-    // the 65 layers above them 1 (fluid only): 225 units, so two ranks cut where 112.5 is reached
-    // (layer 28: 28 x 4 = 112), three at 75 and 150 (layers 18 and 37: 72 and 148).
+    // the 65 layers above them 1 (fluid only): 225 units, so two ranks cut at the layer boundary
+    // nearest 112.5 (layer 28: 28 x 4 = 112, not 116), three nearest 75 and 150 (layers 19 and 37:
+    // 76, not 72, and 148, not 152: a tie keeps the lower).
     std::vector<double> work(105, 1.0);
     std::fill(work.begin(), work.begin() + 40, 4.0);
     auto two = paper_grid({1, 1, 2}, 2, 0.0086);
@@ -124,14 +125,14 @@ TEST_CASE("slabs balanced by the work of each layer", "[parallel]") {
     CHECK(two.cell_end(0)[2] == 28);
     auto three = paper_grid({1, 1, 3}, 3, 0.0086);
     three.balance_layers(2, work);
-    CHECK(three.cell_end(0)[2] == 18);
+    CHECK(three.cell_end(0)[2] == 19);
     CHECK(three.cell_end(1)[2] == 37);
     CHECK(three.cell_end(2)[2] == 105);
     // The work of every layer of the axis, no fewer.
     CHECK_THROWS_WITH(two.balance_layers(2, std::vector<double>(104, 1.0)), Catch::Contains("the grid has 105"));
 
     // Aligned to 4 layers (the pressure solve coarsens a slab on its rank while it starts on an
-    // even layer): equal cells cut at 52.5 go to 52; three ranks' 18 and 37 to 16 and 36; a cut
+    // even layer): equal cells cut at 52.5 go to 52; three ranks' 19 and 37 to 20 and 36; a cut
     // that the blocks' thickness forbids at the multiple keeps the nearest one allowed.
     std::vector<double> cells(105, 1.0);
     auto aligned = paper_grid({1, 1, 2}, 2, 0.0086);
@@ -139,7 +140,7 @@ TEST_CASE("slabs balanced by the work of each layer", "[parallel]") {
     CHECK(aligned.cell_end(0)[2] == 52);
     auto aligned3 = paper_grid({1, 1, 3}, 3, 0.0086);
     aligned3.balance_layers(2, work, 4);
-    CHECK(aligned3.cell_end(0)[2] == 16);
+    CHECK(aligned3.cell_end(0)[2] == 20);
     CHECK(aligned3.cell_end(1)[2] == 36);
     std::vector<double> low(105, 0.0);
     low[0] = 1.0;  // all the work in layer 0: the cut goes as low as the 2-cell minimum lets it

@@ -137,9 +137,13 @@ public:
         int k = 0;
         for (int c = 1; c < p; ++c) {
             const double share = total * c / p;
-            // The first layer boundary at or past this block's share, within the room the
+            // The last layer boundary at or below this block's share, within the room the
             // blocks before and after it need.
             while (k < n && seen + cost[static_cast<std::size_t>(k)] <= share) seen += cost[static_cast<std::size_t>(k++)];
+            // Or the boundary after it when that is nearer the share: a dense layer (a packed bed's
+            // holds 4-5 % of its particles) would otherwise always go to the block above.
+            if (k < n && seen + cost[static_cast<std::size_t>(k)] - share < share - seen)
+                seen += cost[static_cast<std::size_t>(k++)];
             const int lo = st[c - 1] + m, hi = n - (p - c) * m;
             int cut = std::clamp(k, lo, hi);
             if (align > 1) {
@@ -154,6 +158,34 @@ public:
             st[c] = cut;
         }
         return *this;
+    }
+
+    /// The cell layer along `axis` holding coordinate v (clamped to the grid).
+    int layer_of(int axis, double v) const { return cell_along(axis, v); }
+
+    /// Whether the two cut the same cells at the same layers.
+    bool same_cuts(const BlockDecomposition& other) const {
+        return ranks_ == other.ranks_ && cells_ == other.cells_ && starts_ == other.starts_;
+    }
+
+    /// The cuts as restart state (the first layer of each block along each axis, then the
+    /// layer count): a run that rebalanced restores its blocks as they were.
+    template <class V>
+    void visit_cuts(V&& v) {
+        v("mpi/cuts_x", starts_[0]);
+        v("mpi/cuts_y", starts_[1]);
+        v("mpi/cuts_z", starts_[2]);
+    }
+    /// After visit_cuts: whether the restored cuts fit this decomposition (its ranks and cells,
+    /// every block as thick as the checks asked).
+    bool cuts_fit() const {
+        for (int a = 0; a < 3; ++a) {
+            const auto& st = starts_[a];
+            if (st.size() != static_cast<std::size_t>(ranks_[a]) + 1 || st.front() != 0 || st.back() != cells_[a]) return false;
+            for (std::size_t c = 0; c + 1 < st.size(); ++c)
+                if (ranks_[a] > 1 && st[c + 1] - st[c] < min_cells_[a]) return false;
+        }
+        return true;
     }
 
     /// The first cell of block c along `axis`, and one past its last (c = P gives N).

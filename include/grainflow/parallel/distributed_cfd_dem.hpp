@@ -21,6 +21,8 @@
 //     particle migrates; the exchange balance summed per rank (the fluid's side on the
 //     fluid's slab), then in rank order;
 //  6. Nc DEM steps over the ranks.
+// Between coupling steps a caller may rebalance(): the particles' cuts move to their counts, the
+// fluid's stay, and the layer transfers follow.
 // Against the one-rank model the step differs only in the order of sums (contacts, mapping,
 // pressure dot products): to rounding (tests/mpi/test_distributed_cfd_dem.cpp).
 #include <grainflow/concepts/drag_closure.hpp>
@@ -66,14 +68,9 @@ public:
         : dem_(std::move(dem)), fluid_(std::move(fluid)), medium_(medium), settings_(settings), drag_(drag),
           mapping_(fluid_.grid(), scheme, mapping, ExecutionContext{dem_.settings().execution.thread_count()}),
           particle_slab_(checked_particle_slab(dem_, fluid_)),
-          to_fluid_(dem_.communicator(), fluid_.grid().nz(),
-                    {particle_slab_.layer_begin(), particle_slab_.layer_end()},
-                    {fluid_.domain().layer_begin() - 1, fluid_.domain().layer_end() + 1}),
-          to_particles_(dem_.communicator(), fluid_.grid().nz(),
-                        {fluid_.domain().layer_begin(), fluid_.domain().layer_end()},
-                        {particle_slab_.layer_begin() - 1, particle_slab_.layer_end() + 1}),
-          one_cut_(!dem_.communicator().any(particle_slab_.layer_begin() != fluid_.domain().layer_begin() ||
-                                             particle_slab_.layer_end() != fluid_.domain().layer_end())) {
+          to_fluid_(transfer_to_fluid(particle_slab_)),
+          to_particles_(transfer_to_particles(particle_slab_)),
+          one_cut_(same_as_fluid(particle_slab_)) {
         const Communicator& comm = dem_.communicator();
         on_every_rank(comm, "the coupled model over ranks", [&] {
             medium_.validate();
@@ -140,6 +137,7 @@ public:
     /// fluid's fields against the grid, and Us (collective).
     void after_restore() {
         dem_.after_restore();
+        derive_cuts();  // a run that rebalanced has other cuts than at its start
         on_every_rank(dem_.communicator(), "restoring the checkpoint", [&] {
             fluid_.after_restore();
             settings_.validate();
@@ -147,6 +145,23 @@ public:
                 throw error("the restored drag forces do not cover the particles this rank owned at its last "
                             "coupling step: the checkpoint is damaged");
         });
+    }
+
+    /// Moves the particles' cuts to balance their counts again when the load imbalance is above
+    /// `max_imbalance` (DistributedDem::rebalance), and the layer transfers with them; the
+    /// fluid's cuts stay (its cells do not move). Returns whether the cuts moved (collective;
+    /// between coupling steps). Needs the fluid sampled with the mapping's weights: the moved
+    /// cuts are no longer the fluid's.
+    bool rebalance(double max_imbalance) {
+        on_every_rank(dem_.communicator(), "rebalancing the particles' cuts", [&] {
+            if (settings_.fluid_sampling != coupling::FluidSampling::mapping_weights)
+                grainflow::detail::fail("rebalancing moves the particles' cuts off the fluid's, and the fluid "
+                                        "interpolated to the particle centres (FluidSampling::trilinear) needs them "
+                                        "alike: sample with the mapping's weights (the default), or do not rebalance");
+        });
+        if (!dem_.rebalance(max_imbalance)) return false;
+        derive_cuts();
+        return true;
     }
 
     /// One coupling step (collective).
@@ -170,6 +185,30 @@ public:
     }
 
 private:
+    /// The particles' slab and the layer transfers between it and the fluid's, from the DEM's
+    /// cuts as they are now (collective).
+    void derive_cuts() {
+        particle_slab_ = checked_particle_slab(dem_, fluid_);
+        to_fluid_ = transfer_to_fluid(particle_slab_);
+        to_particles_ = transfer_to_particles(particle_slab_);
+        one_cut_ = same_as_fluid(particle_slab_);
+    }
+    /// The mapping's fields from the particles' slab to the fluid's and its halo.
+    LayerTransfer transfer_to_fluid(const GridSlab& particles) const {
+        return LayerTransfer(dem_.communicator(), fluid_.grid().nz(), {particles.layer_begin(), particles.layer_end()},
+                             {fluid_.domain().layer_begin() - 1, fluid_.domain().layer_end() + 1});
+    }
+    /// The fluid's cell values from its slab to the particles' slab and its halo.
+    LayerTransfer transfer_to_particles(const GridSlab& particles) const {
+        return LayerTransfer(dem_.communicator(), fluid_.grid().nz(), {fluid_.domain().layer_begin(), fluid_.domain().layer_end()},
+                             {particles.layer_begin() - 1, particles.layer_end() + 1});
+    }
+    /// Whether the fluid's slabs are the particles' on every rank.
+    bool same_as_fluid(const GridSlab& particles) const {
+        return !dem_.communicator().any(particles.layer_begin() != fluid_.domain().layer_begin() ||
+                                        particles.layer_end() != fluid_.domain().layer_end());
+    }
+
     /// The DEM's slab of cell layers, checked against the fluid's grid (collective).
     static GridSlab checked_particle_slab(const Dem& dem, const Fluid& fluid) {
         const Communicator& comm = dem.communicator();

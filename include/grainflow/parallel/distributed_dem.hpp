@@ -14,7 +14,10 @@
 // redistribute: every owned particle goes to the owner of its block, carrying its state, its
 // wall histories and the histories of its contacts (keyed by its partners' ids); the ghosts are
 // sent afresh; each rank orders its owned particles, then its ghosts, by neighbour cell and id,
-// and puts them with their histories into its solver.
+// and puts them with their histories into its solver, whose list searches the two cell-ordered
+// runs (dem/neighbor_list.hpp). A rebalance (rebalance()) moves the cuts to the particles'
+// counts and redistributes at once, between steps: the same bound holds, since it is counted
+// from the last redistribution.
 //
 // Why the ghost layer is 2 r_max + 1.5 skin wide: ownership and the ghost set are fixed
 // between redistributions, during which no particle moves more than half the skin (plus the one
@@ -203,6 +206,39 @@ public:
         return most * comm_.size() / static_cast<double>(total_particles_);
     }
 
+    /// Moves the cuts so that the ranks own about as many particles each again (as
+    /// BlockDecomposition::balance at the start) when the load imbalance is above
+    /// `max_imbalance`, and redistributes the particles with their histories to the new blocks.
+    /// A bed that lifts or bubbles leaves the start's cuts behind (water_bed_mpi: 1.13 within
+    /// 0.03 s). The decision reads the particles' counts only, so a run decides alike at every
+    /// repetition. Returns whether the cuts moved (collective; between steps).
+    bool rebalance(double max_imbalance) {
+        if (!(max_imbalance >= 1.0))
+            grainflow::detail::fail("a rebalance threshold of {} is out of range: give the load imbalance (largest "
+                                    "owned count over the mean) at or above which the cuts move, 1 or more, e.g. 1.05",
+                                    max_imbalance);
+        if (comm_.size() == 1 || load_imbalance() <= max_imbalance) return false;
+        BlockDecomposition next = decomposition_;
+        for (int a = 0; a < 3; ++a) {
+            if (decomposition_.ranks()[a] == 1) continue;
+            std::vector<double> per_layer(static_cast<std::size_t>(decomposition_.cells()[a]), 0.0);
+            if (solver_)
+                for (std::size_t i = 0; i < owned_; ++i)
+                    per_layer[static_cast<std::size_t>(decomposition_.layer_of(a, solver_->particles().position[i][a]))] += 1.0;
+            comm_.sum_ordered_in_place(per_layer);
+            next.balance_layers(a, per_layer);
+        }
+        if (next.same_cuts(decomposition_)) return false;
+        const auto t0 = std::chrono::steady_clock::now();
+        decomposition_ = next;
+        redistribute();
+        timings_.redistribution += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        ++rebalances_;
+        return true;
+    }
+    /// Times the cuts moved (rebalance), since construction.
+    std::uint64_t rebalances() const { return rebalances_; }
+
     /// Advances `steps` steps: the local solver's runs, each until a redistribution is due.
     void run(std::uint64_t steps) {
         while (steps > 0) steps -= run_until_redistribution(steps);
@@ -266,6 +302,8 @@ public:
         v("mpi/redistributions", redistributions_);
         v("mpi/migrations", migrations_);
         v("mpi/stranded_histories", stranded_histories_);
+        v("mpi/rebalances", rebalances_);
+        decomposition_.visit_cuts(v);
         std::uint64_t owned = owned_;
         v("mpi/owned", owned);
         owned_ = static_cast<std::size_t>(owned);
@@ -294,6 +332,9 @@ public:
             problem = fmt::format("the checkpoint was written by rank {} of {} ranks and is read by rank {} of {}: "
                                   "restart it with mpirun -np {} (another rank count is not supported)",
                                   checkpoint_rank_, checkpoint_ranks_, comm_.rank(), comm_.size(), checkpoint_ranks_);
+        else if (!decomposition_.cuts_fit())
+            problem = "the restored cuts of the blocks do not fit the decomposition (its ranks, cells and thinnest "
+                      "block): the checkpoint is damaged or of another decomposition";
         else if (ghost_send_.size() != static_cast<std::size_t>(comm_.size()) ||
                  ghost_counts_.size() != static_cast<std::size_t>(comm_.size()) ||
                  (solver_ && solver_->particles().size() < owned_ + ghost_recv_.size()))
@@ -690,7 +731,7 @@ private:
     std::optional<Solver> solver_;
     std::size_t owned_ = 0, walls_ = 0;
     std::uint64_t total_particles_ = 0, steps_ = 0, redistributions_ = 0, stranded_histories_ = 0,
-                  migrations_ = 0;
+                  migrations_ = 0, rebalances_ = 0;
     double max_radius_ = 0.0, ghost_reach_ = 0.0;
     dem::CellGrid order_grid_;
     std::vector<Vec3> held_;
