@@ -10,7 +10,7 @@
 // is evaluated on both ranks, each keeping the force on its own particle (the symmetric
 // scheme: no force is sent back, and the pair's history is kept on both ranks).
 //
-// Once a particle anywhere has moved half the skin since the last redistribution, the ranks
+// Once a particle anywhere has moved 0.45 of the skin since the last redistribution, the ranks
 // redistribute: every owned particle goes to the owner of its block, carrying its state, its
 // wall histories and the histories of its contacts (keyed by its partners' ids); the ghosts are
 // sent afresh; each rank orders its owned particles, then its ghosts, by neighbour cell and id,
@@ -20,7 +20,7 @@
 // from the last redistribution.
 //
 // Why the ghost layer is 2 r_max + 1.5 skin wide: ownership and the ghost set are fixed
-// between redistributions, during which no particle moves more than half the skin (plus the one
+// between redistributions, during which no particle moves more than 0.45 of the skin (plus the one
 // step that reveals it). A pair in contact was then within r_i + r_j + skin (+ two steps' moves)
 // at the redistribution, so the partner of an owned particle is always on its rank. The same
 // bound makes the carried histories complete: a contact forms only between partners of the
@@ -206,6 +206,10 @@ public:
         return most * comm_.size() / static_cast<double>(total_particles_);
     }
 
+    /// A redistribution is due once a particle has moved this fraction of the skin since the
+    /// last (run_until_redistribution says why not half).
+    static constexpr double redistribution_move = 0.45;
+
     /// Moves the cuts so that the ranks own about as many particles each again (as
     /// BlockDecomposition::balance at the start) when the load imbalance is above
     /// `max_imbalance`, and redistributes the particles with their histories to the new blocks.
@@ -366,8 +370,12 @@ private:
             const auto t1 = clock::now();
             // The drift's largest move is since the last list build, which (but for a build in
             // the step that ends a run) is the last redistribution; it includes the ghosts'
-            // drifts, close to their owners' moves: a redistribution is due once it is half
-            // the skin on any rank.
+            // drifts, close to their owners' moves: a redistribution is due once it is
+            // redistribution_move of the skin on any rank. A little below the local solver's
+            // own check (half the skin), so that the due step's forces are evaluated on the
+            // redistribution's list, which is then built once, at the redistribution, in
+            // cell-ordered runs; at half, the rank holding the fastest particle rebuilt its
+            // list in that step too, out of cell order (34 ms against 12-24 at 24,800 beads).
             if (failure.empty() && drift.lost) failure = lost_particle();
             const double worst = comm_.max(failure.empty() ? drift.max_move2 : INFINITY);
             const auto t2 = clock::now();
@@ -375,7 +383,7 @@ private:
             timings_.reduction += seconds(t1, t2);
             in_hook += seconds(t0, t2);
             failed = worst == INFINITY;
-            due = !failed && worst > 0.25 * settings_.skin * settings_.skin;
+            due = !failed && worst > redistribution_move * redistribution_move * settings_.skin * settings_.skin;
             return failed || due;
         };
         const auto start = clock::now();
