@@ -272,8 +272,11 @@ endfunction()
 
 # settle_bed_mpi (-DGRAINFLOW_MPI=ON): the same small poured bed on 2 ranks, whose progress line
 # names each rank's particles; its settled bed holds the same 90 beads as settle_bed's at the same
-# holdup (within 2 %: the ranks sum the contact forces in another order, so the pour is not the
-# one-process pour bead for bead).
+# holdup within 9 %: the ranks sum the contact forces in another order, so the pour is another
+# realization of the same random packing, not the one-process pour bead for bead, and over 8
+# insertion seeds settle_bed's holdup is 0.483 +- 0.011 (0.469-0.498): 9 % is three standard
+# deviations of the difference of two realizations (at 2 % the sanitizer build's pair failed: 0.4733 against 0.4612).
+# The MPI DEM's tests (tests/mpi) compare the physics to rounding.
 if(TARGET settle_bed_mpi)
   add_test(NAME "programs: settle_bed_mpi settles the small poured bed on 2 ranks"
            COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe $<TARGET_FILE:settle_bed_mpi>
@@ -285,7 +288,7 @@ if(TARGET settle_bed_mpi)
     PASS_REGULAR_EXPRESSION "particles per rank [0-9]+ [0-9]+ \\(load imbalance [0-9.]+\\).*settled 90 particles on 2 ranks")
   set(_same_bed ${_ex_work}/check_same_bed.cmake)
   file(WRITE ${_same_bed} [=[
-# A and B are summary.json files of settled beds: the same particle count, holdups within 2 %.
+# A and B are summary.json files of settled beds: the same particle count, holdups within 9 %.
 file(READ "${A}" a)
 file(READ "${B}" b)
 string(JSON na GET "${a}" particles)
@@ -302,18 +305,18 @@ else()
   set(hi ${hb})
   set(lo ${ha})
 endif()
-# CMake has no floating-point arithmetic: compare hi <= 1.02 lo in parts per million.
+# CMake has no floating-point arithmetic: compare hi <= 1.09 lo in parts per million.
 string(REGEX REPLACE "^0\\.([0-9]*)$" "\\1" hi_digits "${hi}000000")
 string(REGEX REPLACE "^0\\.([0-9]*)$" "\\1" lo_digits "${lo}000000")
 string(SUBSTRING "${hi_digits}" 0 6 hi_ppm)
 string(SUBSTRING "${lo_digits}" 0 6 lo_ppm)
-math(EXPR bound "${lo_ppm} * 102 / 100")
+math(EXPR bound "${lo_ppm} * 109 / 100")
 if(hi_ppm GREATER bound)
-  message(FATAL_ERROR "holdups ${ha} and ${hb} differ by more than 2 %")
+  message(FATAL_ERROR "holdups ${ha} and ${hb} differ by more than 9 %")
 endif()
 message(STATUS "${na} particles; holdups ${ha} and ${hb}")
 ]=])
-  add_comparison_test("programs: settle_bed_mpi's bed holds settle_bed's 90 beads at its holdup (2 %)" ${_same_bed}
+  add_comparison_test("programs: settle_bed_mpi's bed holds settle_bed's 90 beads at its holdup (9 %)" ${_same_bed}
                       ${_ex_work}/settle_bed/summary.json ${_ex_work}/settle_bed_mpi/summary.json
                       "settle_bed_run;settle_bed_mpi_run")
 endif()

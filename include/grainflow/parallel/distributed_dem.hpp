@@ -213,8 +213,8 @@ public:
     /// Moves the cuts so that the ranks own about as many particles each again (as
     /// BlockDecomposition::balance at the start) when the load imbalance is above
     /// `max_imbalance`, and redistributes the particles with their histories to the new blocks.
-    /// A bed that lifts or bubbles leaves the start's cuts behind (water_bed_mpi: 1.13 within
-    /// 0.03 s). The decision reads the particles' counts only, so a run decides alike at every
+    /// A bed that lifts or bubbles leaves the start's cuts behind (the study's water bed at 3 Umf
+    /// on 2 ranks: 1.02 to 1.13 in its first 0.1 s). The decision reads the particles' counts only, so a run decides alike at every
     /// repetition. Returns whether the cuts moved (collective; between steps).
     bool rebalance(double max_imbalance) {
         if (!(max_imbalance >= 1.0))
