@@ -106,13 +106,18 @@ public:
     /// exactly to a layer), keeping every block at least as thick as the checks asked. A bed in a
     /// tall column then gets slabs through the bed instead of most ranks over empty fluid.
     BlockDecomposition& balance(std::span<const Vec3> positions) {
-        for (int a = 0; a < 3; ++a) {
-            if (ranks_[a] == 1) continue;
-            std::vector<double> per_layer(static_cast<std::size_t>(cells_[a]), 0.0);
-            for (const Vec3& x : positions) per_layer[static_cast<std::size_t>(cell_along(a, x[a]))] += 1.0;
-            balance_layers(a, per_layer);
-        }
+        for (int a = 0; a < 3; ++a)
+            if (ranks_[a] > 1) balance_layers(a, particles_per_layer(a, positions));
         return *this;
+    }
+
+    /// The count of the particles at `positions` in each cell layer along `axis`: the work
+    /// balance() balances (a rank's own share of it, for the MPI DEM's rebalance, which sums
+    /// them over the ranks).
+    std::vector<double> particles_per_layer(int axis, std::span<const Vec3> positions) const {
+        std::vector<double> per_layer(static_cast<std::size_t>(cells_[axis]), 0.0);
+        for (const Vec3& x : positions) per_layer[static_cast<std::size_t>(cell_along(axis, x[axis]))] += 1.0;
+        return per_layer;
     }
 
     /// Moves the cuts along `axis` so that each block holds about an equal share of the work
@@ -159,9 +164,6 @@ public:
         }
         return *this;
     }
-
-    /// The cell layer along `axis` holding coordinate v (clamped to the grid).
-    int layer_of(int axis, double v) const { return cell_along(axis, v); }
 
     /// Whether the two cut the same cells at the same layers.
     bool same_cuts(const BlockDecomposition& other) const {

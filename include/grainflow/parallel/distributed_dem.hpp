@@ -34,6 +34,7 @@
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -223,12 +224,11 @@ public:
                                     max_imbalance);
         if (comm_.size() == 1 || load_imbalance() <= max_imbalance) return false;
         BlockDecomposition next = decomposition_;
+        const std::span<const Vec3> owned =
+            solver_ ? std::span<const Vec3>(solver_->particles().position).first(owned_) : std::span<const Vec3>();
         for (int a = 0; a < 3; ++a) {
             if (decomposition_.ranks()[a] == 1) continue;
-            std::vector<double> per_layer(static_cast<std::size_t>(decomposition_.cells()[a]), 0.0);
-            if (solver_)
-                for (std::size_t i = 0; i < owned_; ++i)
-                    per_layer[static_cast<std::size_t>(decomposition_.layer_of(a, solver_->particles().position[i][a]))] += 1.0;
+            std::vector<double> per_layer = decomposition_.particles_per_layer(a, owned);
             comm_.sum_ordered_in_place(per_layer);
             next.balance_layers(a, per_layer);
         }
